@@ -1,0 +1,246 @@
+"""The `bsb-explorer` command: parses arguments and calls library functions, nothing more.
+
+With `--json` every command prints exactly one JSON document on stdout; progress goes to stderr.
+Bad input exits with status 2 and one line on stderr that names the argument.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable, Sequence
+
+import orjson
+from pydantic import ValidationError
+
+from .conditions import Op3Condition, ReducedCondition
+
+EXIT_BAD_INPUT = 2
+
+
+class BadInput(Exception):
+    """A command-line value that fails validation; the message names the argument."""
+
+
+def _emit(document: object, as_json: bool, text: Callable[[], str] | None = None) -> None:
+    if as_json or text is None:
+        sys.stdout.write(orjson.dumps(document, option=orjson.OPT_SERIALIZE_NUMPY).decode() + "\n")
+    else:
+        sys.stdout.write(text() + "\n")
+
+
+def _condition(cls, fields: dict, flags: dict[str, str]):
+    """Validate CLI values as a condition; a failure names the offending --flag."""
+    try:
+        return cls(**{k: v for k, v in fields.items() if v is not None})
+    except ValidationError as err:
+        first = err.errors()[0]
+        field = str(first["loc"][0]) if first["loc"] else "?"
+        raise BadInput(f"{flags.get(field, field)}: {first['msg']}") from None
+
+
+REDUCED_FLAGS = {"torque_scale": "--torque-scale", "bos_scale": "--bos-scale", "mass": "--mass",
+                 "direction": "--direction"}
+OP3_FLAGS = {"mass": "--mass", "hip_height": "--hip-height", "step_length": "--step-length",
+             "com_x": "--com-x", "direction": "--direction", "masses": "--masses"}
+
+
+def _progress_bar(description: str):
+    """A tqdm bar on stderr driven by (done, total) callbacks."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=1, desc=description, file=sys.stderr, leave=False)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return bar, update
+
+
+# --- commands --------------------------------------------------------------------------------------
+def cmd_solve(args: argparse.Namespace) -> None:
+    from . import engine
+
+    if args.model == "reduced":
+        fields = {"torque_scale": args.torque_scale, "bos_scale": args.bos_scale, "mass": args.mass,
+                  "direction": args.direction}
+        condition = _condition(ReducedCondition, fields, REDUCED_FLAGS)
+    else:
+        fields = {"mass": args.mass, "hip_height": args.hip_height, "step_length": args.step_length,
+                  "com_x": args.com_x, "direction": args.direction, "masses": args.masses}
+        condition = _condition(Op3Condition, fields, OP3_FLAGS)
+    result = engine.solve(condition)
+
+    def text() -> str:
+        v = result["velocity"]
+        active = ", ".join(k for k, on in result["active"].items() if on) or "none"
+        speed = f"{v:+.4f} m/s" if v is not None else "infeasible"
+        return (f"BSB velocity {speed}  [{result['status']}, {result['iterations']} iterations, "
+                f"{1e3 * result['solve_time_s']:.1f} ms]  active: {active}")
+
+    _emit(result, args.json, text)
+
+
+def cmd_sweep(args: argparse.Namespace) -> None:
+    if args.model == "reduced":
+        from .sweeps import sweep_reduced
+
+        fields = {"torque_scale": args.torque_scale, "bos_scale": args.bos_scale, "direction": args.direction}
+        condition = _condition(ReducedCondition, fields, REDUCED_FLAGS)
+        if not 0.0 < args.mass_step <= 1.0:
+            raise BadInput("--mass-step: must be in (0, 1] kg")
+        bar, update = _progress_bar("sweep")
+        with bar:
+            sweep = sweep_reduced(condition.torque_scale, condition.bos_scale, condition.direction,
+                                  args.mass_step, progress=update)
+        keep = ("mass", "velocity", "success", "status", "active", "momentum_rates")
+        document = {"condition": sweep["condition"], "summary": sweep["summary"],
+                    "points": [{k: p[k] for k in keep} for p in sweep["points"]]}
+        _emit(document, args.json, lambda: _format_summary([sweep["summary"] | sweep["condition"]]))
+    else:
+        from .sweeps_op3 import sweep_op3_cli
+
+        _emit(sweep_op3_cli(args), True)
+
+
+def cmd_table1(args: argparse.Namespace) -> None:
+    from .problems.reduced_bsb import Discretisation
+    from .sweeps import table1
+
+    if args.n_ctrl < 4 or args.samples < 1:
+        raise BadInput("--n-ctrl must be >= 4 and --samples >= 1")
+    disc = Discretisation(n_ctrl=args.n_ctrl, samples_per_interval=args.samples)
+    bar, update = _progress_bar("Table I")
+    with bar:
+        rows = table1(workers=args.workers, mass_step=args.mass_step, disc=disc, progress=update)
+    _emit({"discretisation": disc.__dict__, "rows": rows}, args.json, lambda: _format_summary(rows))
+
+
+def _format_summary(rows: Sequence[dict]) -> str:
+    def cell(value) -> str:
+        return "N/A" if value is None else f"{value:.3f}" if isinstance(value, float) else str(value)
+
+    cols = ["torque_scale", "bos_scale", "transition_mass", "analytic_transition_mass", "critical_mass",
+            "peak_velocity", "max_feasible_mass"]
+    heads = ["torque", "BoS", "m_trans", "m_trans eq.10", "m_crit", "peak v (m/s)", "max m (kg)"]
+    lines = ["  ".join(f"{h:>13}" for h in heads)]
+    lines += ["  ".join(f"{cell(r.get(c)):>13}" for c in cols) for r in rows]
+    return "\n".join(lines)
+
+
+def cmd_model(args: argparse.Namespace) -> None:
+    from .models.op3 import planar_urdf
+
+    sys.stdout.write(planar_urdf(args.masses) + "\n")
+
+
+def cmd_serve(args: argparse.Namespace) -> None:
+    from .server import serve
+
+    serve(host=args.host, port=args.port, viewer_port=args.viewer_port, db=args.db, workers=args.workers,
+          dask_scheduler=args.dask_scheduler, token=args.token)
+
+
+def cmd_precompute(args: argparse.Namespace) -> None:
+    from .precompute import precompute
+
+    _emit(precompute(db=args.db, suite=args.suite, workers=args.workers, dask_scheduler=args.dask_scheduler),
+          args.json, None)
+
+
+def cmd_summary(args: argparse.Namespace) -> None:
+    from .store import open_store
+
+    rows = open_store(args.db).summary()
+    _emit({"rows": rows}, args.json, lambda: _format_summary(rows))
+
+
+def cmd_export(args: argparse.Namespace) -> None:
+    from .store import open_store
+
+    sys.stdout.write(open_store(args.db).export(args.format, model=args.model))
+
+
+# --- parser ----------------------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    """Reports a usage error as one line naming the argument (scripts read the last line)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="bsb-explorer", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def command(name: str, handler, help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(handler=handler)
+        p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+        return p
+
+    def condition_args(p: argparse.ArgumentParser, with_mass: bool) -> None:
+        p.add_argument("model", choices=["reduced", "op3"])
+        p.add_argument("--torque-scale", type=float, help="reduced: torque limit / 3.56 N m")
+        p.add_argument("--bos-scale", type=float, help="reduced: BoS / 0.127 m")
+        if with_mass:
+            p.add_argument("--mass", type=float, help="object mass, kg")
+        p.add_argument("--hip-height", type=float, help="op3: hip pitch height, m")
+        p.add_argument("--step-length", type=float, help="op3: step length, m")
+        p.add_argument("--com-x", type=float, help="op3: initial CoM X, m")
+        p.add_argument("--masses", choices=["paper", "urdf"], help="op3: link masses")
+        p.add_argument("--direction", choices=["forward", "backward"])
+
+    p = command("solve", cmd_solve, "Solve one BSB point.")
+    condition_args(p, with_mass=True)
+    p = command("sweep", cmd_sweep, "Sweep the BSB over object mass (reduced) or the OP3 suites.")
+    condition_args(p, with_mass=False)
+    p.add_argument("--mass-step", type=float, default=0.05)
+    p.add_argument("--db", help="op3: resumable SQLite file")
+    p.add_argument("--workers", type=int, default=1)
+    p = command("table1", cmd_table1, "The paper's Table I conditions, each with its summary.")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--mass-step", type=float, default=0.05)
+    p.add_argument("--n-ctrl", type=int, default=10, help="B-spline control points per joint")
+    p.add_argument("--samples", type=int, default=4, help="constraint samples per knot interval")
+    p = command("model", cmd_model, "Print a model description.")
+    p.add_argument("format", choices=["urdf"])
+    p.add_argument("name", choices=["op3"])
+    p.add_argument("--masses", choices=["paper", "urdf"], default="paper")
+    p = command("serve", cmd_serve, "Serve the dashboard and REST API.")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--viewer-port", type=int, default=8080)
+    p.add_argument("--db")
+    p.add_argument("--workers", type=int)
+    p.add_argument("--dask-scheduler")
+    p.add_argument("--token")
+    p = command("precompute", cmd_precompute, "Build the precomputed database.")
+    p.add_argument("--db")
+    p.add_argument("--suite", choices=["reduced", "op3", "lifting", "all"], default="reduced")
+    p.add_argument("--workers", type=int)
+    p.add_argument("--dask-scheduler")
+    p = command("summary", cmd_summary, "Critical and transition masses of every stored condition.")
+    p.add_argument("--db")
+    p = command("export", cmd_export, "Export stored results.")
+    p.add_argument("--db")
+    p.add_argument("--format", choices=["csv", "json"], default="csv")
+    p.add_argument("--model", choices=["reduced", "op3", "lifting"])
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.handler(args)
+    except BadInput as err:
+        print(f"bsb-explorer {args.command}: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,79 @@
+"""The conditions a BSB solve is asked for: one validated model per robot, shared by CLI, store and API.
+
+A condition names everything that changes the answer of one NLP. Its hash, together with the solver
+settings' hash, is the key under which the result is stored, so results of different settings never mix.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Direction = Literal["forward", "backward"]
+Mass = Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, description="object mass, kg")]
+Scale = Annotated[float, Field(ge=0.1, le=3.0, allow_inf_nan=False)]
+
+
+class _Condition(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    def key(self) -> dict:
+        """The condition as a plain dict with floats rounded, so equal conditions hash equally."""
+        return {k: (round(v, 9) if isinstance(v, float) else v) for k, v in self.model_dump().items()}
+
+
+class ReducedCondition(_Condition):
+    """One BSB point of the 2-DoF reduced-order mechanism (paper Sec. 4.2)."""
+
+    model: Literal["reduced"] = "reduced"
+    torque_scale: Scale = Field(1.0, description="torque limit / tau_ref (3.56 N m)")
+    bos_scale: Scale = Field(1.0, description="BoS / BoS_ref (0.127 m)")
+    mass: Mass = 0.0
+    direction: Direction = "forward"
+
+
+class Op3Condition(_Condition):
+    """One BSB point of the sagittal OP3 model (paper Sec. 4.1, 7.2)."""
+
+    model: Literal["op3"] = "op3"
+    mass: Mass = 0.0
+    hip_height: Annotated[float, Field(ge=0.10, le=0.21, allow_inf_nan=False, description="m")] = 0.19
+    step_length: Annotated[float, Field(ge=0.0, le=0.127, allow_inf_nan=False, description="m")] = 0.0
+    com_x: Annotated[
+        float | None,
+        Field(ge=-0.07, le=0.2, allow_inf_nan=False, description="initial CoM X, m; default BoS centre"),
+    ] = None
+    direction: Direction = "forward"
+    masses: Literal["paper", "urdf"] = "paper"
+
+
+class LiftingCondition(_Condition):
+    """One lifting trajectory optimisation (paper Sec. 6, 8)."""
+
+    model: Literal["lifting"] = "lifting"
+    task: Literal["hold", "release"] = "hold"
+    mass: Mass = 0.6
+    constraint: Literal["bsb", "cop-margin"] = "bsb"
+
+
+Condition = Annotated[Union[ReducedCondition, Op3Condition, LiftingCondition], Field(discriminator="model")]
+MODELS = {"reduced": ReducedCondition, "op3": Op3Condition, "lifting": LiftingCondition}
+
+
+def parse_condition(model: str, fields: dict) -> _Condition:
+    """Validate `fields` as a condition of `model`; raises KeyError for an unknown model."""
+    return MODELS[model](**fields)
+
+
+def stable_hash(obj: object) -> str:
+    """A short, order-independent hash of a JSON-able object."""
+    text = json.dumps(obj, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def condition_hash(condition: _Condition, settings: dict) -> str:
+    """The storage key of one solve: the condition together with the solver settings."""
+    return stable_hash({"condition": condition.key(), "settings": settings})

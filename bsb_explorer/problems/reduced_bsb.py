@@ -1,0 +1,313 @@
+"""The BSB point NLP of the reduced-order mechanism (eq. 11-15 for one support contact).
+
+Decision variables are the B-spline control points of both joints, so q, qdot, qddot are analytic and
+the torques follow from inverse dynamics: there are no dynamics defects to satisfy. Joint speeds are
+bounded on the derivative's control points (convex hull: holds for all t); torque, CoP, normal force
+and friction are sampled several times inside every knot interval. The solver is built once per
+discretisation; mass, BoS, torque limit, pose and direction change only parameters and bounds.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+import time
+from contextlib import contextmanager, redirect_stdout
+from dataclasses import asdict, dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..models.reduced import ReducedMechanism, initial_pose, symbolic_functions
+from .bspline import UniformBSpline
+
+ACTIVE_TOL = 1e-3  # relative closeness to a bound that counts as active
+SQP_OPTIONS = {
+    "qpsol": "qpoases",
+    "qpsol_options": {"printLevel": "none", "sparse": False, "enableRegularisation": True, "error_on_fail": False},
+    "print_header": False,
+    "print_iteration": False,
+    "print_time": False,
+    "print_status": False,
+    "tol_pr": 1e-9,
+    "tol_du": 1e-9,
+    "max_iter": 40,  # from a neighbour it needs 3 to 6; a long run means IPOPT will do better
+}
+IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive"}
+
+
+_LIBC = ctypes.CDLL(None)
+
+
+@contextmanager
+def quiet_stdout():
+    """Silence standard output for the duration: qpOASES prints a banner there, which must stay JSON-only.
+
+    CasADi writes through Python's sys.stdout and the native libraries through file descriptor 1, so
+    both are silenced. Solver failures still surface: as statuses, and CasADi errors as exceptions.
+    """
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.close(devnull)
+    try:
+        with open(os.devnull, "w") as sink, redirect_stdout(sink):
+            yield
+    finally:
+        _LIBC.fflush(None)  # C stdio buffers what the library printed; drop it before fd 1 comes back
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """Trajectory parameterisation of one BSB NLP."""
+
+    n_ctrl: int = 10
+    samples_per_interval: int = 4
+    duration: float = 0.8  # T, the paper's terminal time for the reduced mechanism
+    final_com_range: float = 0.25  # |CoM X(T)| <= this x BoS_ref
+
+
+@dataclass
+class RawSolution:
+    """What one IPOPT call returns, before it is turned into a result."""
+
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    objective: float
+    success: bool
+    status: str
+    solver: str
+    iterations: int
+    solve_time_s: float
+    params: dict = field(default_factory=dict)
+
+
+class ReducedBSB:
+    """Builds the reduced-order BSB NLP once and solves it for any (mass, torque limit, BoS, direction)."""
+
+    def __init__(
+        self,
+        mech: ReducedMechanism = ReducedMechanism(),
+        disc: Discretisation = Discretisation(),
+        max_iter: int = 200,
+        max_wall_time: float = 10.0,
+    ) -> None:
+        self.mech, self.disc = mech, disc
+        self.max_iter, self.max_wall_time = max_iter, max_wall_time
+        self.spline = UniformBSpline(disc.n_ctrl, disc.duration)
+        self.fns = symbolic_functions(mech)
+        self._evaluators: dict[bytes, ca.Function] = {}
+        self._build()
+
+    def settings(self) -> dict:
+        """Everything that changes a solution besides the condition; hashed into the storage key."""
+        return {
+            "model": "reduced",
+            "mechanism": self.mech.as_dict(),
+            "discretisation": asdict(self.disc),
+            "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": self.max_iter},
+            "formulation": 1,
+        }
+
+    # --- construction -------------------------------------------------------------------------
+    def _build(self) -> None:
+        n = self.disc.n_ctrl
+        ctrl = ca.SX.sym("P", n, 2)
+        m_obj, half_bos, sign = ca.SX.sym("m_object"), ca.SX.sym("half_bos"), ca.SX.sym("sign")
+        times = self.spline.sample_times(self.disc.samples_per_interval)
+        self.sample_times = times
+        q, qd, qdd = self._joint_states(ctrl, times)
+        k = times.size
+        tau = self.fns["tau"].map(k)(q, qd, qdd, m_obj)
+        force, _ = self.fns["contact"].map(k)(q, qd, qdd, m_obj)
+        ft, fn = force[0, :], force[1, :]
+        com, com_vel, com_acc = self.fns["com"].map(k)(q, qd, qdd, m_obj)
+        mu = self.mech.mu
+        hull = ca.mtimes(ca.DM(self.spline.derivative_hull()), ctrl)
+
+        groups = {
+            "tau": ca.vec(tau),  # bounds set per call: +-tau_ub
+            "cop": ca.vec(ca.vertcat(tau[0, :] - half_bos * fn, -tau[0, :] - half_bos * fn)),
+            "normal": fn.T,
+            "friction": ca.vec(ca.vertcat(ft - mu * fn, -ft - mu * fn)),
+            "speed": ca.vec(hull),
+            "initial": ca.vertcat(com_vel[1, 0], com_acc[1, 0]),
+            "final_x": com[0, -1],
+            "final_rest": ca.vertcat(com_vel[:, -1], com_acc[:, -1]),
+        }
+        self._slices, start = {}, 0
+        for name, expr in groups.items():
+            self._slices[name] = slice(start, start + expr.numel())
+            start += expr.numel()
+        g = ca.vertcat(*groups.values())
+        objective = -sign * com_vel[0, 0]
+        nlp = {"x": ca.vec(ctrl), "p": ca.vertcat(m_obj, half_bos, sign), "f": objective, "g": g}
+        with quiet_stdout():
+            self._sqp = ca.nlpsol("bsb_reduced_sqp", "sqpmethod", nlp, SQP_OPTIONS)
+            ipopt = IPOPT_OPTIONS | {"max_iter": self.max_iter, "max_wall_time": self.max_wall_time}
+            self._ipopt = ca.nlpsol("bsb_reduced_ipopt", "ipopt", nlp, {"print_time": False, "ipopt": ipopt})
+        self._ng = g.numel()
+
+    def _joint_states(self, ctrl, times: np.ndarray):
+        """q, qdot, qddot (2 x len(times)) of control points `ctrl` (numeric or symbolic)."""
+        return tuple(ca.mtimes(ca.DM(self.spline.basis(times, d)), ctrl).T for d in range(3))
+
+    # --- solving ------------------------------------------------------------------------------
+    def bounds(self, torque_ub: float, q0: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Variable and constraint bounds for one condition."""
+        n = self.disc.n_ctrl
+        lbx, ubx = np.full(2 * n, -np.inf), np.full(2 * n, np.inf)
+        lbx[[0, n]] = ubx[[0, n]] = q0  # q(0) = P0 is the sampled pose (eq. 12)
+        lbg, ubg = np.full(self._ng, -np.inf), np.zeros(self._ng)
+        s = self._slices
+        lbg[s["tau"]], ubg[s["tau"]] = -torque_ub, torque_ub
+        ubg[s["normal"]] = np.inf
+        lbg[s["normal"]] = 0.0
+        qmax = self.mech.qdot_max
+        lbg[s["speed"]], ubg[s["speed"]] = -qmax, qmax
+        lbg[s["initial"]] = 0.0
+        reach = self.disc.final_com_range * self.mech.bos_ref
+        lbg[s["final_x"]], ubg[s["final_x"]] = -reach, reach
+        lbg[s["final_rest"]] = 0.0
+        return lbx, ubx, lbg, ubg
+
+    def static_guess(self, q0: np.ndarray) -> np.ndarray:
+        """Control points of standing still in the start pose: feasible whenever the pose can be held."""
+        return np.concatenate([np.full(self.disc.n_ctrl, q0[0]), np.full(self.disc.n_ctrl, q0[1])])
+
+    def solve(
+        self,
+        torque_ub: float,
+        bos: float,
+        m_object: float,
+        direction: str = "forward",
+        warm: RawSolution | None = None,
+    ) -> RawSolution:
+        """One NLP: cold from the static guess, or warm from a neighbouring solution and multipliers."""
+        q0 = initial_pose(self.mech, m_object)
+        lbx, ubx, lbg, ubg = self.bounds(torque_ub, q0)
+        sign = 1.0 if direction == "forward" else -1.0
+        args = dict(p=[m_object, 0.5 * bos, sign], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        if warm is None:
+            x0, multipliers = self.static_guess(q0), {}
+        else:
+            x0, multipliers = warm.x.copy(), {"lam_x0": warm.lam_x, "lam_g0": warm.lam_g}
+            x0[[0, self.disc.n_ctrl]] = q0
+        start = time.perf_counter()
+        # Active-set SQP converges in a few iterations from a good guess. IPOPT is the fallback, first
+        # from the neighbour's primal point (near the largest feasible mass only a neighbour finds the
+        # thin feasible set), then cold from the static guess; infeasible is believed only after both.
+        attempts = [(self._sqp, x0, multipliers)]
+        if warm is not None:
+            attempts.append((self._ipopt, x0, {}))
+        attempts.append((self._ipopt, self.static_guess(q0), {}))
+        iterations = 0
+        for solver, guess, extra in attempts:
+            with quiet_stdout():
+                out = solver(x0=guess, **extra, **args)
+            stats = solver.stats()
+            iterations += int(stats["iter_count"])
+            if stats["success"]:
+                break
+        elapsed = time.perf_counter() - start
+        return RawSolution(
+            x=np.asarray(out["x"]).ravel(),
+            lam_x=np.asarray(out["lam_x"]).ravel(),
+            lam_g=np.asarray(out["lam_g"]).ravel(),
+            objective=float(out["f"]),
+            success=bool(stats["success"]),
+            status=str(stats["return_status"]),
+            solver="sqpmethod" if solver is self._sqp else "ipopt",
+            iterations=iterations,
+            solve_time_s=elapsed,
+            params={"torque_ub": torque_ub, "bos": bos, "m_object": m_object, "direction": direction},
+        )
+
+    # --- evaluation ---------------------------------------------------------------------------
+    def control_points(self, sol: RawSolution) -> np.ndarray:
+        return sol.x.reshape(2, self.disc.n_ctrl).T
+
+    def trajectory(self, sol: RawSolution, times: np.ndarray) -> dict[str, np.ndarray]:
+        """Joint states, torques, CoM state, contact force and CoP of a solution at `times`."""
+        evaluate = self._evaluator(np.asarray(times, dtype=float))
+        q, qd, qdd, tau, force, hdot, com, com_vel, com_acc = (
+            np.asarray(a) for a in evaluate(self.control_points(sol), sol.params["m_object"])
+        )
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cop = np.where(force[1] > 0, tau[0] / force[1], np.nan)
+        return {
+            "t": np.asarray(times, dtype=float), "q": q.T, "qdot": qd.T, "qddot": qdd.T, "tau": tau.T,
+            "com": com.T, "com_vel": com_vel.T, "com_acc": com_acc.T, "force": force.T, "cop": cop,
+            "hdot_c": hdot.ravel(),
+        }
+
+    def _evaluator(self, times: np.ndarray) -> ca.Function:
+        """A compiled map from control points and mass to every trajectory signal on `times` (cached)."""
+        key = times.tobytes()
+        if key not in self._evaluators:
+            ctrl, m_obj = ca.SX.sym("P", self.disc.n_ctrl, 2), ca.SX.sym("m_object")
+            q, qd, qdd = self._joint_states(ctrl, times)
+            k = times.size
+            tau = self.fns["tau"].map(k)(q, qd, qdd, m_obj)
+            force, hdot = self.fns["contact"].map(k)(q, qd, qdd, m_obj)
+            com = self.fns["com"].map(k)(q, qd, qdd, m_obj)
+            self._evaluators[key] = ca.Function("evaluate", [ctrl, m_obj], [q, qd, qdd, tau, force, hdot, *com])
+        return self._evaluators[key]
+
+    def speed_hull(self, sol: RawSolution) -> np.ndarray:
+        """Control points of qdot(t): their largest magnitude bounds the joint speed everywhere."""
+        return self.spline.derivative_hull() @ self.control_points(sol)
+
+    def active_constraints(self, sol: RawSolution, traj: dict[str, np.ndarray]) -> dict[str, bool]:
+        """Which limits the solution touches (within ACTIVE_TOL of the bound), read on `traj`'s grid."""
+        p = sol.params
+        tau_ub, half_bos = p["torque_ub"], 0.5 * p["bos"]
+        tau, fn, ft = traj["tau"], traj["force"][:, 1], traj["force"][:, 0]
+        near = 1.0 - ACTIVE_TOL
+        cop_ratio = np.abs(tau[:, 0]) / np.maximum(half_bos * fn, 1e-12)
+        return {
+            "torque_t0": bool(np.max(np.abs(tau[0])) >= near * tau_ub),
+            "torque_any": bool(np.max(np.abs(tau)) >= near * tau_ub),
+            "cop": bool(cop_ratio[0] >= near),
+            "cop_any": bool(np.max(cop_ratio) >= near),
+            "velocity_limit": bool(np.max(np.abs(self.speed_hull(sol))) >= near * self.mech.qdot_max),
+            "friction": bool(np.max(np.abs(ft) / np.maximum(self.mech.mu * fn, 1e-12)) >= near),
+        }
+
+    def result(self, sol: RawSolution, frames: int = 81) -> dict:
+        """The public result of one solve (docs/CONTRACTS.md): objective, status, limits, momenta, motion."""
+        check = self.trajectory(sol, self.sample_times)
+        motion = self.trajectory(sol, np.linspace(0.0, self.disc.duration, frames))
+        velocity = float(motion["com_vel"][0, 0]) if sol.success else None
+        names = list(self.mech.joint_names)
+        return {
+            "model": "reduced",
+            "velocity": velocity,
+            "success": sol.success,
+            "status": sol.status,
+            "solver": sol.solver,
+            "iterations": sol.iterations,
+            "solve_time_s": sol.solve_time_s,
+            "active": self.active_constraints(sol, check),
+            "momentum_rates": {"Hdot": float(motion["hdot_c"][0]), "Ldot_x": float(motion["force"][0, 0])},
+            "pose": {"joint_names": names, "q": motion["q"][0].tolist()},
+            "trajectory": {
+                "joint_names": names,
+                "tau_names": names,
+                "t": motion["t"].tolist(),
+                "q": motion["q"].tolist(),
+                "qdot": motion["qdot"].tolist(),
+                "qddot": motion["qddot"].tolist(),
+                "tau": motion["tau"].tolist(),
+                "com": motion["com"].tolist(),
+                "com_vel": motion["com_vel"].tolist(),
+                "contacts": [
+                    {"frame": "support", "force": motion["force"].tolist(), "cop": motion["cop"].tolist()}
+                ],
+            },
+        }

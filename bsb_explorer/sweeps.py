@@ -1,0 +1,199 @@
+"""BSB-versus-object-mass sweeps of the reduced-order mechanism, and the paper's Table I.
+
+A sweep walks the mass grid upward by continuation until the NLP becomes infeasible, walks back down
+from the last feasible mass, re-solves cold wherever the two walks disagree, and keeps the best of
+each (the NLPs have several local optima). It then refines the critical mass (golden section), the
+transition mass and the largest feasible mass (bisection) below the grid, all with real solves.
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ProcessPoolExecutor
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+
+from .analysis.curve import bisect, first_true_bracket, golden_max, spurious_dips
+from .analysis.transition import analytic_transition_mass, static_holding_mass
+from .conditions import ReducedCondition
+from .problems.reduced_bsb import Discretisation, RawSolution, ReducedBSB
+
+Progress = Callable[[int, int], None]
+TABLE1 = [(0.2, 1.0), (0.3, 1.0), (0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0), (2.0, 2.0)]
+MASS_CEILING = 10.0  # kg; the largest object mass a condition may name
+REFINE_STEPS = 5  # bisection halvings below the grid step
+
+
+def reduced_problem(disc: Discretisation | None = None) -> ReducedBSB:
+    """The solver for one discretisation (the default one if None), built once per process."""
+    return _problem(disc or Discretisation())
+
+
+@lru_cache(maxsize=4)
+def _problem(disc: Discretisation) -> ReducedBSB:
+    return ReducedBSB(disc=disc)
+
+
+class _Curve:
+    """Solutions of one (torque, BoS, direction) condition, keyed by mass."""
+
+    def __init__(self, problem: ReducedBSB, torque_scale: float, bos_scale: float, direction: str):
+        self.problem = problem
+        self.torque_ub = torque_scale * problem.mech.tau_ref
+        self.bos = bos_scale * problem.mech.bos_ref
+        self.direction = direction
+        self.sign = 1.0 if direction == "forward" else -1.0
+        self.best: dict[float, RawSolution] = {}
+        self.solves = 0
+
+    def solve(self, mass: float, warm: RawSolution | None = None) -> RawSolution:
+        self.solves += 1
+        sol = self.problem.solve(self.torque_ub, self.bos, mass, self.direction, warm)
+        self._keep(mass, sol)
+        return sol
+
+    def _keep(self, mass: float, sol: RawSolution) -> None:
+        old = self.best.get(mass)
+        if old is None or (sol.success and (not old.success or sol.objective < old.objective)):
+            self.best[mass] = sol
+
+    def capability(self, sol: RawSolution | None) -> float | None:
+        """The BSB velocity magnitude in the swept direction, None where infeasible."""
+        return -sol.objective if sol is not None and sol.success else None
+
+    def nearest_feasible(self, mass: float) -> RawSolution | None:
+        feasible = [m for m, s in self.best.items() if s.success]
+        return self.best[min(feasible, key=lambda m: abs(m - mass))] if feasible else None
+
+
+def sweep_reduced(
+    torque_scale: float,
+    bos_scale: float,
+    direction: str = "forward",
+    mass_step: float = 0.05,
+    progress: Progress | None = None,
+    disc: Discretisation = Discretisation(),
+) -> dict:
+    """BSB velocity over the object-mass grid and its summary (see docs/CONTRACTS.md)."""
+    if not 0.0 < mass_step <= 1.0:
+        raise ValueError("mass_step must be in (0, 1] kg")
+    problem = reduced_problem(disc)
+    curve = _Curve(problem, torque_scale, bos_scale, direction)
+    expected = max(2, math.ceil(1.2 * static_holding_mass(problem.mech, curve.torque_ub) / mass_step))
+    report = progress or (lambda done, total: None)
+
+    grid, first_infeasible, prev = [], None, None
+    for i in range(int(MASS_CEILING / mass_step) + 1):
+        mass = round(i * mass_step, 10)
+        sol = curve.solve(mass, prev)
+        report(i + 1, max(expected, i + 2))
+        if not sol.success:
+            first_infeasible = mass
+            break
+        grid.append(mass)
+        prev = sol
+    for mass in reversed(grid[:-1]):  # downward continuation
+        prev = curve.solve(mass, curve.best[round(mass + mass_step, 10)])
+    upward = [curve.capability(curve.best[m]) for m in grid]
+    for i in spurious_dips(upward):
+        curve.solve(grid[i])  # a cold start as third opinion
+    report(len(grid) + 1, len(grid) + 1)
+    summary = _summarise(curve, grid, first_infeasible, mass_step)
+    points = [_point(curve, m) for m in sorted(curve.best)]
+    condition = {"model": "reduced", "torque_scale": torque_scale, "bos_scale": bos_scale, "direction": direction}
+    return {"condition": condition, "points": points, "summary": summary, "solves": curve.solves}
+
+
+def _point(curve: _Curve, mass: float) -> dict:
+    result = curve.problem.result(curve.best[mass])
+    condition = ReducedCondition(
+        torque_scale=curve.torque_ub / curve.problem.mech.tau_ref,
+        bos_scale=curve.bos / curve.problem.mech.bos_ref,
+        mass=mass,
+        direction=curve.direction,
+    )
+    return {"mass": mass, "condition": condition.key(), **result}
+
+
+def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None, step: float) -> dict:
+    problem = curve.problem
+    analytic = analytic_transition_mass(problem.mech, curve.torque_ub, curve.bos)
+    if not grid:
+        return {"transition_mass": None, "analytic_transition_mass": analytic, "critical_mass": None,
+                "peak_velocity": None, "max_feasible_mass": None}
+
+    def saturated(mass: float) -> bool:
+        sol = curve.solve(mass, curve.nearest_feasible(mass))
+        return sol.success and _onset_limits(problem, sol)[0]
+
+    onset = [_onset_limits(problem, curve.best[m]) for m in grid]
+    bracket = first_true_bracket(grid, [torque for torque, _ in onset])
+    if not any(cop for _, cop in onset) or onset[0][0]:
+        transition = 0.0  # the CoP bound never limits: torque governs from m = 0 (paper's "N/A" rows)
+    elif bracket is None:
+        transition = None
+    else:
+        transition = bisect(saturated, *bracket, REFINE_STEPS)[1]
+
+    values = [curve.capability(curve.best[m]) for m in grid]
+    i_peak = int(np.argmax(values))
+    low, high = grid[max(i_peak - 1, 0)], grid[min(i_peak + 1, len(grid) - 1)]
+
+    def capability(mass: float) -> float:
+        value = curve.capability(curve.solve(mass, curve.nearest_feasible(mass)))
+        return -math.inf if value is None else value
+
+    critical, peak = golden_max(capability, low, high, step / 2**REFINE_STEPS) if high > low else (grid[0], values[0])
+    if peak < values[i_peak]:
+        critical, peak = grid[i_peak], values[i_peak]
+
+    max_feasible = grid[-1]
+    if first_infeasible is not None:
+        def infeasible(mass: float) -> bool:
+            return not curve.solve(mass, curve.nearest_feasible(mass)).success
+
+        max_feasible = bisect(infeasible, grid[-1], first_infeasible, REFINE_STEPS - 1)[0]
+    return {
+        "transition_mass": transition,
+        "analytic_transition_mass": analytic,
+        "critical_mass": critical,
+        "peak_velocity": curve.sign * peak,
+        "max_feasible_mass": max_feasible,
+    }
+
+
+def _onset_limits(problem: ReducedBSB, sol: RawSolution) -> tuple[bool, bool]:
+    """(torque limit saturated, CoP bound reached) at t = 0, where the normal force is exactly M g."""
+    active = problem.active_constraints(sol, problem.trajectory(sol, problem.sample_times[:1]))
+    return active["torque_t0"], active["cop"]
+
+
+def _table1_row(args: tuple) -> dict:
+    torque_scale, bos_scale, direction, mass_step, disc = args
+    sweep = sweep_reduced(torque_scale, bos_scale, direction, mass_step, disc=disc)
+    return {"torque_scale": torque_scale, "bos_scale": bos_scale, **sweep["summary"], "solves": sweep["solves"]}
+
+
+def table1(
+    workers: int = 1,
+    direction: str = "forward",
+    mass_step: float = 0.05,
+    disc: Discretisation = Discretisation(),
+    progress: Progress | None = None,
+) -> list[dict]:
+    """The summaries of the paper's eight Table I conditions, in the paper's order."""
+    jobs = [(t, b, direction, mass_step, disc) for t, b in TABLE1]
+    report = progress or (lambda done, total: None)
+    rows = []
+    if workers <= 1:
+        for job in jobs:
+            rows.append(_table1_row(job))
+            report(len(rows), len(jobs))
+        return rows
+    with ProcessPoolExecutor(workers) as pool:
+        for row in pool.map(_table1_row, jobs):
+            rows.append(row)
+            report(len(rows), len(jobs))
+    return rows

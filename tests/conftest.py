@@ -1,0 +1,10 @@
+"""Shared fixtures: one reduced-order solver per test session (building it takes a fraction of a second)."""
+
+import pytest
+
+from bsb_explorer.sweeps import reduced_problem
+
+
+@pytest.fixture(scope="session")
+def reduced():
+    return reduced_problem()
