@@ -10,6 +10,7 @@ import argparse
 import sys
 from typing import Callable, Sequence
 
+import numpy as np
 import orjson
 from pydantic import ValidationError
 
@@ -115,6 +116,9 @@ def cmd_table1(args: argparse.Namespace) -> None:
     bar, update = _progress_bar("Table I")
     with bar:
         rows = table1(workers=args.workers, mass_step=args.mass_step, disc=disc, progress=update)
+    for row in rows:
+        times = row.pop("solve_times_s")
+        row["median_solve_ms"] = 1e3 * float(np.median(times))
     _emit({"discretisation": disc.__dict__, "rows": rows}, args.json, lambda: _format_summary(rows))
 
 

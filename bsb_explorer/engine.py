@@ -6,7 +6,7 @@ The store, the job queue, the API and the CLI all call these, so a result means 
 from __future__ import annotations
 
 from .conditions import LiftingCondition, Op3Condition, ReducedCondition, stable_hash
-from .sweeps import reduced_problem
+from .problems.reduced_bsb import reduced_problem
 
 
 def solve(condition: ReducedCondition | Op3Condition | LiftingCondition, warm: dict | None = None) -> dict:
@@ -27,7 +27,12 @@ def solve(condition: ReducedCondition | Op3Condition | LiftingCondition, warm: d
         from .problems.lifting import solve_lifting
 
         result = solve_lifting(condition)
-    return {**result, "condition": condition.key(), "settings_hash": settings_hash(condition.model)}
+    return stamp(result, condition, settings(condition.model))
+
+
+def stamp(result: dict, condition, solver_settings: dict) -> dict:
+    """A result with the condition and the hash of the settings it was solved with: its storage key."""
+    return {**result, "condition": condition.key(), "settings_hash": stable_hash(solver_settings)}
 
 
 def settings(model: str) -> dict:

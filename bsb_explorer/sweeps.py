@@ -1,8 +1,8 @@
 """BSB-versus-object-mass sweeps of the reduced-order mechanism, and the paper's Table I.
 
 A sweep walks the mass grid upward by continuation until the NLP becomes infeasible, walks back down
-from the last feasible mass, re-solves cold wherever the two walks disagree, and keeps the best of
-each (the NLPs have several local optima). It then refines the critical mass (golden section), the
+from the last feasible mass, keeps the better optimum of the two walks at every mass (the NLPs have
+several local optima), and re-solves cold wherever a point still dips below both neighbours. It then refines the critical mass (golden section), the
 transition mass and the largest feasible mass (bisection) below the grid, all with real solves.
 """
 
@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ProcessPoolExecutor
-from functools import lru_cache
 from typing import Callable
 
 import numpy as np
@@ -18,22 +17,13 @@ import numpy as np
 from .analysis.curve import bisect, first_true_bracket, golden_max, spurious_dips
 from .analysis.transition import analytic_transition_mass, static_holding_mass
 from .conditions import ReducedCondition
-from .problems.reduced_bsb import Discretisation, RawSolution, ReducedBSB
+from .engine import stamp
+from .problems.reduced_bsb import Discretisation, RawSolution, ReducedBSB, reduced_problem
 
 Progress = Callable[[int, int], None]
 TABLE1 = [(0.2, 1.0), (0.3, 1.0), (0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0), (2.0, 2.0)]
 MASS_CEILING = 10.0  # kg; the largest object mass a condition may name
 REFINE_STEPS = 5  # bisection halvings below the grid step
-
-
-def reduced_problem(disc: Discretisation | None = None) -> ReducedBSB:
-    """The solver for one discretisation (the default one if None), built once per process."""
-    return _problem(disc or Discretisation())
-
-
-@lru_cache(maxsize=4)
-def _problem(disc: Discretisation) -> ReducedBSB:
-    return ReducedBSB(disc=disc)
 
 
 class _Curve:
@@ -46,11 +36,11 @@ class _Curve:
         self.direction = direction
         self.sign = 1.0 if direction == "forward" else -1.0
         self.best: dict[float, RawSolution] = {}
-        self.solves = 0
+        self.solve_times: list[float] = []
 
     def solve(self, mass: float, warm: RawSolution | None = None) -> RawSolution:
-        self.solves += 1
         sol = self.problem.solve(self.torque_ub, self.bos, mass, self.direction, warm)
+        self.solve_times.append(sol.solve_time_s)
         self._keep(mass, sol)
         return sol
 
@@ -103,7 +93,7 @@ def sweep_reduced(
     summary = _summarise(curve, grid, first_infeasible, mass_step)
     points = [_point(curve, m) for m in sorted(curve.best)]
     condition = {"model": "reduced", "torque_scale": torque_scale, "bos_scale": bos_scale, "direction": direction}
-    return {"condition": condition, "points": points, "summary": summary, "solves": curve.solves}
+    return {"condition": condition, "points": points, "summary": summary, "solve_times_s": curve.solve_times}
 
 
 def _point(curve: _Curve, mass: float) -> dict:
@@ -114,7 +104,7 @@ def _point(curve: _Curve, mass: float) -> dict:
         mass=mass,
         direction=curve.direction,
     )
-    return {"mass": mass, "condition": condition.key(), **result}
+    return {"mass": mass, **stamp(result, condition, curve.problem.settings())}
 
 
 def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None, step: float) -> dict:
@@ -154,7 +144,8 @@ def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None,
         def infeasible(mass: float) -> bool:
             return not curve.solve(mass, curve.nearest_feasible(mass)).success
 
-        max_feasible = bisect(infeasible, grid[-1], first_infeasible, REFINE_STEPS - 1)[0]
+        # Each step costs an infeasibility verdict, the slowest solve there is: stop at grid / 8.
+        max_feasible = bisect(infeasible, grid[-1], first_infeasible, 3)[0]
     return {
         "transition_mass": transition,
         "analytic_transition_mass": analytic,
@@ -173,7 +164,9 @@ def _onset_limits(problem: ReducedBSB, sol: RawSolution) -> tuple[bool, bool]:
 def _table1_row(args: tuple) -> dict:
     torque_scale, bos_scale, direction, mass_step, disc = args
     sweep = sweep_reduced(torque_scale, bos_scale, direction, mass_step, disc=disc)
-    return {"torque_scale": torque_scale, "bos_scale": bos_scale, **sweep["summary"], "solves": sweep["solves"]}
+    times = sweep["solve_times_s"]
+    return {"torque_scale": torque_scale, "bos_scale": bos_scale, **sweep["summary"], "solves": len(times),
+            "solve_times_s": times}
 
 
 def table1(

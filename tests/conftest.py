@@ -2,7 +2,7 @@
 
 import pytest
 
-from bsb_explorer.sweeps import reduced_problem
+from bsb_explorer.problems.reduced_bsb import reduced_problem
 
 
 @pytest.fixture(scope="session")

@@ -15,6 +15,7 @@ import sys
 import time
 from contextlib import contextmanager, redirect_stdout
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -23,6 +24,7 @@ from ..models.reduced import ReducedMechanism, initial_pose, symbolic_functions
 from .bspline import UniformBSpline
 
 ACTIVE_TOL = 1e-3  # relative closeness to a bound that counts as active
+ACTIVE_KEYS = ("torque_t0", "torque_any", "cop", "cop_any", "velocity_limit", "friction")
 SQP_OPTIONS = {
     "qpsol": "qpoases",
     "qpsol_options": {"printLevel": "none", "sparse": False, "enableRegularisation": True, "error_on_fail": False},
@@ -32,9 +34,12 @@ SQP_OPTIONS = {
     "print_status": False,
     "tol_pr": 1e-9,
     "tol_du": 1e-9,
-    "max_iter": 40,  # from a neighbour it needs 3 to 6; a long run means IPOPT will do better
+    "max_iter": 15,  # from a neighbour it needs 3 to 6; a long run means IPOPT will do better
 }
-IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive"}
+# IPOPT runs where SQP did not converge, often near the largest feasible mass: expecting infeasibility
+# there makes it detect it in about a third of the iterations, with the same verdicts (measured).
+IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive",
+                 "expect_infeasible_problem": "yes"}
 
 
 _LIBC = ctypes.CDLL(None)
@@ -293,8 +298,12 @@ class ReducedBSB:
             "solver": sol.solver,
             "iterations": sol.iterations,
             "solve_time_s": sol.solve_time_s,
-            "active": self.active_constraints(sol, check),
-            "momentum_rates": {"Hdot": float(motion["hdot_c"][0]), "Ldot_x": float(motion["force"][0, 0])},
+            # Limits and momenta describe an optimum; an infeasible iterate has neither.
+            "active": self.active_constraints(sol, check) if sol.success else dict.fromkeys(ACTIVE_KEYS, False),
+            "momentum_rates": {
+                "Hdot": float(motion["hdot_c"][0]) if sol.success else None,
+                "Ldot_x": float(motion["force"][0, 0]) if sol.success else None,
+            },
             "pose": {"joint_names": names, "q": motion["q"][0].tolist()},
             "trajectory": {
                 "joint_names": names,
@@ -311,3 +320,13 @@ class ReducedBSB:
                 ],
             },
         }
+
+
+def reduced_problem(disc: Discretisation | None = None) -> ReducedBSB:
+    """The solver for one discretisation (the default one if None), built once per process."""
+    return _problem(disc or Discretisation())
+
+
+@lru_cache(maxsize=4)
+def _problem(disc: Discretisation) -> ReducedBSB:
+    return ReducedBSB(disc=disc)
