@@ -40,7 +40,7 @@ def settings(model: str) -> dict:
     if model == "reduced":
         return reduced_problem().settings()
     if model == "op3":
-        from .problems.op3_bsb import op3_settings
+        from .problems.op3_bsb import settings as op3_settings
 
         return op3_settings()
     if model == "lifting":

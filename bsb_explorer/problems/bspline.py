@@ -43,15 +43,9 @@ class UniformBSpline:
 
     def basis(self, t: np.ndarray, derivative: int = 0) -> np.ndarray:
         """Matrix B (len(t) x n_ctrl) with q^(derivative)(t) = B @ P."""
-        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
-        out = np.empty((t.size, self.n_ctrl))
-        for i in range(self.n_ctrl):
-            coeff = np.zeros(self.n_ctrl)
-            coeff[i] = 1.0
-            spline = BSpline(self.knots, coeff, self.degree)
-            values = spline.derivative(derivative)(t) if derivative else spline(t)
-            out[:, i] = values
-        return out
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        spline = BSpline(self.knots, np.eye(self.n_ctrl), self.degree)
+        return np.atleast_2d((spline.derivative(derivative) if derivative else spline)(t))
 
     def derivative_hull(self) -> np.ndarray:
         """Matrix D with D @ P the control points of q'(t).

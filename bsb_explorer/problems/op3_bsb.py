@@ -1,0 +1,369 @@
+"""One BSB point of the sagittal OP3 in double support (paper eq. 11-16), as a CasADi/IPOPT NLP.
+
+Formulation (why, where it departs from a plain reading of the paper):
+- The free coordinates of double stance (trunk X, Y, angle; head tilt; one angle for both arms,
+  eq. 16) are cubic B-splines with clamped uniform knots on [0, T]; the legs follow from closed-form
+  IK with both soles flat at their fixed places, so the feet never move at any time (eq. 13) and
+  q, qdot, qddot are analytic everywhere. The first control point is the initial pose (eq. 12).
+- Joint torques come from inverse dynamics (`dynamics.tree`) with the object as two point masses
+  at the hands. The floating-base rows of the inverse dynamics are the total contact wrench
+  (centroidal equations, eq. 2-3). Foot p = 1 (right, X = 0) takes the share alpha1 of the normal
+  force, the friction (2 alpha2 - 1) mu Fn and the CoP heel + alpha5 fl (eq. 4-5 in the plane);
+  foot p = 2 (left, X = sl) takes the rest, so the centroidal equations hold exactly, and its
+  wrench is bounded: Fn >= 0, |Ft| <= mu Fn, CoP on its sole (eq. 7-8). The alphas are cubic
+  B-splines too, their control points in [0, 1], so by the convex hull they stay in [0, 1].
+- Path constraints (hexagonal torque-velocity limits, leg joint limits, foot 2's wrench, other body
+  points above the ground, eq. 6, 7, 8, 14) are sampled `SAMPLES` times inside every knot
+  interval, never only at knots; bounds that are linear in the control points (head and arm
+  ranges, arm orientation in [-pi/4, pi/2], eq. 16) hold everywhere through the convex hull.
+- Final static equilibrium (eq. 15): CoM velocity and acceleration zero at T, CoM X within a foot
+  length centred on the base of support.
+- Object mass, direction and initial pose are run-time inputs, so one solver is built per
+  (step length, mass set) and reused for every point of a sweep.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from bsb_explorer.conditions import Op3Condition
+from bsb_explorer.models import op3, op3_pose
+from bsb_explorer.problems.bspline import UniformBSpline
+
+DEGREE = 3
+INTERVALS = 10
+SAMPLES = 4
+"""Constraint samples per knot interval (at 0, 1/4, 1/2 and 3/4 of it, plus t = T). Between them
+the limits can be exceeded a little: on a fine grid we measured up to about 4 % of a torque or
+speed bound and 5 % of the CoP bound (as a moment, relative to the whole weight at the toe);
+tests/test_op3_bsb.py holds 8 %. Six samples halve that, cost twice the time and give about 2 %
+less velocity."""
+MU = 1.0
+"""Static friction coefficient of the soles. The paper gives none; ROBOTIS's Gazebo model uses
+1.5 for the feet. 1.0 is the conservative choice. It binds in some solutions (e.g. 0.6 kg,
+backward, hip 0.19 m), so it changes results there: the sweeps report it in `active["friction"]`."""
+STRAIGHT_KNEE = 0.02
+"""Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
+ACTIVE_TOL = 1e-4
+IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
+         "mu_strategy": "adaptive", "max_iter": 500, "print_level": 0, "linear_solver": "mumps"}
+"""Solver options; the tolerances hold the velocity to about 1e-5 m/s (looser ones stop early)."""
+ALPHAS = ("alpha1", "alpha2", "alpha5")
+_FREE = [group[0] for group in op3_pose.FREE_COORDINATES]
+
+
+def horizon(step_length: float) -> float:
+    """Terminal time T: 0.95 s at sl = 0 and 1.0 s at sl = 0.5 fl (paper Sec. 7.2), linear between."""
+    return 0.95 + 0.05 * step_length / (0.5 * op3.FOOT_LENGTH)
+
+
+def final_com_range(step_length: float) -> tuple[float, float]:
+    """CoM X range of the final static equilibrium: one foot length centred on the BoS."""
+    centre = step_length / 2
+    return centre - op3.FOOT_LENGTH / 2, centre + op3.FOOT_LENGTH / 2
+
+
+def settings() -> dict:
+    """Everything about the discretisation and solver that changes a result (for the storage hash).
+
+    The horizon is given as its rule, so every condition of the model shares one settings hash.
+    """
+    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "mu": MU,
+            "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
+            "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT}
+
+
+@dataclass
+class _Problem:
+    solver: ca.Function
+    spline: UniformBSpline
+    times: np.ndarray  # constraint samples; the alphas live here and are linear in between
+    instant: ca.Function
+    lift: ca.Function
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    nz: int
+    step_length: float
+    masses: str
+    build_time_s: float
+
+
+_SOLVERS: dict[tuple[float, str], _Problem] = {}
+
+
+def _instant(step_length: float, masses: str) -> ca.Function:
+    """(z, zd, zdd, alpha, m) -> everything at one instant: coordinates, torques, wrenches, CoM."""
+    tree, stance, _ = op3_pose.stance_model(masses)
+    z, zd, zdd = (ca.SX.sym(s, stance.nz) for s in ("z", "zd", "zdd"))
+    alpha = ca.SX.sym("alpha", len(ALPHAS))
+    m = ca.SX.sym("m")
+    soles = op3_pose.sole_positions(step_length)
+    q, qd, qdd, cos_knee = stance(z, zd, zdd, soles)
+    motion = tree.motion(ca.vertsplit(q), ca.vertsplit(qd), ca.vertsplit(qdd))
+    objects = {f: m / len(op3.HAND_FRAMES) for f in op3.HAND_FRAMES}
+    tau_free = motion.rnea(objects)
+    bx, bz, bp = (tree.index(n) for n in op3.BASE_JOINTS)
+    if not (tree.joints[bp].revolute and tree.joints[bp].axis == 1.0):
+        raise ValueError("the floating base must end in a counterclockwise pitch joint")
+    total = (tau_free[bx], tau_free[bz])  # contact force the motion needs (eq. 2)
+    base_pos = motion.pos[bp]
+    sole_frames = [op3.SOLE_FRAMES[s] for s in op3_pose.STANCE_ORDER]
+    r1, r2 = (motion.frame(f)[0] for f in sole_frames)
+    a1, a2, a5 = ca.vertsplit(alpha)
+    fn1 = a1 * total[1]
+    f1 = ((2 * a2 - 1) * MU * fn1, fn1)
+    cop1 = op3.SOLE_HEEL + a5 * (op3.SOLE_TOE - op3.SOLE_HEEL)
+    m1 = cop1 * fn1
+    f2 = (total[0] - f1[0], total[1] - f1[1])
+
+    def moment_about(point, frame_pos, force, moment):
+        return moment + (frame_pos[0] - point[0]) * force[1] - (frame_pos[1] - point[1]) * force[0]
+
+    # the base pitch row of eq. 1: both feet's moments about the base equal what the motion needs (eq. 3)
+    m2 = tau_free[bp] - moment_about(base_pos, r1, f1, m1) - moment_about(base_pos, r2, f2, 0.0)
+    wrenches = [(sole_frames[0], f1, m1), (sole_frames[1], f2, m2)]
+    tau = motion.rnea(objects, external=wrenches)
+    c, cd, cdd = motion.com(objects)
+    linear, angular = motion.centroidal_momentum(objects)
+    hdot = moment_about(c, r1, f1, m1) + moment_about(c, r2, f2, m2)  # rate of H about the CoM
+    actuated = [tree.index(n) for n in op3.ACTUATED_JOINTS]
+    clearance = [motion.frame(f)[0][1] for f in op3.CLEARANCE_FRAMES]
+    outputs = {
+        "q": q, "qd": qd, "qdd": qdd, "cos_knee": cos_knee,
+        "tau": ca.vertcat(*[tau[i] for i in actuated]),
+        "base_residual": ca.vertcat(*[tau[i] for i in (bx, bz, bp)]),
+        "force1": ca.vertcat(*f1), "force2": ca.vertcat(*f2), "moment1": m1, "moment2": m2,
+        "com": ca.vertcat(*c), "com_vel": ca.vertcat(*cd), "com_acc": ca.vertcat(*cdd),
+        "L": ca.vertcat(*linear), "H": angular, "Hdot": hdot, "clearance": ca.vertcat(*clearance),
+    }
+    return ca.Function("op3_instant", [z, zd, zdd, alpha, m], list(outputs.values()),
+                       ["z", "zd", "zdd", "alpha", "m"], list(outputs.keys()))
+
+
+def _path_rows(out: dict, weight: float):
+    """Sampled path constraints g with bounds: (rows, lower, upper) as lists."""
+    rows, lo, hi = [], [], []
+
+    def add(expr, lower, upper):
+        n = expr.shape[0]
+        rows.append(expr)
+        lo.extend(np.broadcast_to(lower, n))
+        hi.extend(np.broadcast_to(upper, n))
+
+    names = list(op3.JOINT_NAMES)
+    unique = [n for n in op3.ACTUATED_JOINTS if n != op3.ARMS[1]]  # identical arms: one suffices
+    tau_rows = [op3.ACTUATED_JOINTS.index(n) for n in unique]
+    tau = out["tau"][tau_rows] / op3.TORQUE_LIMIT
+    speed = ca.vertcat(*[out["qd"][names.index(n)] for n in unique]) / op3.SPEED_LIMIT
+    add(tau, -1.0, 1.0)
+    add(speed, -1.0, 1.0)
+    add(tau + speed, -1.0, 1.0)  # the hexagon: motoring quadrants cut by stall-to-no-load lines
+    legs = [n for side in op3_pose.STANCE_ORDER for n in op3.LEGS[side]]
+    add(ca.vertcat(*[out["q"][names.index(n)] for n in legs]),
+        [op3.JOINT_LIMITS[n][0] for n in legs], [op3.JOINT_LIMITS[n][1] for n in legs])
+    add(out["cos_knee"], -1.0, math.cos(STRAIGHT_KNEE))
+    ft2, fn2 = out["force2"][0] / weight, out["force2"][1] / weight
+    m2 = out["moment2"] / weight
+    add(ca.vertcat(fn2, ft2 + MU * fn2, MU * fn2 - ft2, m2 - op3.SOLE_HEEL * fn2, op3.SOLE_TOE * fn2 - m2),
+        0.0, ca.inf)
+    add(out["clearance"], 0.0, ca.inf)
+    return rows, lo, hi
+
+
+def _build(step_length: float, masses: str) -> _Problem:
+    start = time.perf_counter()
+    tree, stance, _ = op3_pose.stance_model(masses)
+    duration = horizon(step_length)
+    spline = UniformBSpline(INTERVALS + DEGREE, duration, DEGREE)
+    n, nz, na = spline.n_ctrl, stance.nz, len(ALPHAS)
+    P = ca.SX.sym("P", n, nz)
+    m = ca.SX.sym("m")
+    sign = ca.SX.sym("sign")
+    instant = _instant(step_length, masses)
+    weight_ref = (tree.mass + 1.0) * op3.GRAVITY  # fixed scale of forces, keeps rows well conditioned
+
+    times = spline.sample_times(SAMPLES)
+    A = ca.SX.sym("A", na, len(times))
+    b0, b1, b2 = (spline.basis(times, d) for d in range(3))
+    # Lifting: the coordinates and rates at every sample are variables of their own, tied to the
+    # control points by linear equalities. The Hessian is then block diagonal per sample, which
+    # makes it about three times cheaper to evaluate than through the control points directly.
+    x = ca.vertcat(ca.vec(P), ca.vec(A))
+    lifted = ca.vertcat((b0 @ P).T, (b1 @ P).T, (b2 @ P).T)
+    U = ca.SX.sym("U", *lifted.shape)
+    outs = instant.map(len(times))(U[:nz, :], U[nz:2 * nz, :], U[2 * nz:, :], A, m)
+    outs = dict(zip(instant.name_out(), outs))
+    rows, lo, hi = [ca.vec(U - lifted)], [0.0] * U.numel(), [0.0] * U.numel()
+    for k in range(len(times)):
+        rk, lk, hk = _path_rows({key: val[:, k] for key, val in outs.items()}, weight_ref)
+        rows += rk
+        lo += lk
+        hi += hk
+    first, last = 0, len(times) - 1
+    com_lo, com_hi = final_com_range(step_length)
+    boundary = [outs["com_vel"][1, first], outs["com_acc"][1, first],  # eq. 12
+                outs["com"][0, last], outs["com_vel"][:, last], outs["com_acc"][:, last]]  # eq. 15
+    rows += boundary
+    lo += [0.0, 0.0, com_lo, 0.0, 0.0, 0.0, 0.0]
+    hi += [0.0, 0.0, com_hi, 0.0, 0.0, 0.0, 0.0]
+    # linear in control points, so they hold along the whole spline (convex hull), eq. 16
+    pitch, head, arm = (_FREE.index(n) for n in ("base_pitch", "head_tilt", op3.ARMS[0]))
+    rows.append(P[:, pitch] + P[:, arm] - math.pi / 2)
+    lo += [-math.pi / 4] * n
+    hi += [math.pi / 2] * n
+
+    g = ca.vertcat(*rows)
+    objective = -sign * outs["com_vel"][0, first]
+    nlp = {"x": ca.vertcat(x, ca.vec(U)), "p": ca.vertcat(m, sign), "f": objective, "g": g}
+    opts = {"ipopt": dict(IPOPT), "print_time": False, "expand": True}
+    solver = ca.nlpsol("op3_bsb", "ipopt", nlp, opts)
+
+    lbx = np.full((n, nz), -np.inf)
+    ubx = np.full((n, nz), np.inf)
+    for col, joint in ((head, "head_tilt"), (arm, op3.ARMS[0])):
+        lbx[:, col], ubx[:, col] = op3.JOINT_LIMITS[joint]
+    free = np.full(U.numel(), np.inf)
+    return _Problem(solver, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
+                    np.r_[lbx.T.ravel(), np.zeros(A.numel()), -free],
+                    np.r_[ubx.T.ravel(), np.ones(A.numel()), free], np.array(lo), np.array(hi),
+                    nz, step_length, masses, time.perf_counter() - start)
+
+
+def problem(step_length: float = 0.0, masses: str = "paper") -> _Problem:
+    """The built NLP for a step length and mass set (built once per process)."""
+    key = (round(float(step_length), 9), masses)
+    if key not in _SOLVERS:
+        _SOLVERS[key] = _build(*key)
+    return _SOLVERS[key]
+
+
+def _split(prob: _Problem, x) -> tuple[np.ndarray, np.ndarray]:
+    """Control points (n x free coordinates) and alphas (3 x samples) of a decision vector."""
+    n = prob.spline.n_ctrl
+    x = np.asarray(x, dtype=float).ravel()
+    return x[: n * prob.nz].reshape(prob.nz, n).T, x[n * prob.nz:].reshape(-1, len(ALPHAS)).T
+
+
+def evaluate(prob: _Problem, x, mass: float, times) -> dict[str, np.ndarray]:
+    """Every output of the instant function for decision vector x at `times`."""
+    P, A = _split(prob, x)
+    times = np.asarray(times, dtype=float)
+    b0, b1, b2 = (prob.spline.basis(times, d) for d in range(3))
+    alpha = np.array([np.interp(times, prob.times, a) for a in A])
+    out = prob.instant.map(len(times))((b0 @ P).T, (b1 @ P).T, (b2 @ P).T, alpha, mass)
+    return {k: np.array(v).T for k, v in zip(prob.instant.name_out(), out)}
+
+
+def _cold_start(prob: _Problem, z0) -> np.ndarray:
+    P = np.tile(np.asarray(z0, dtype=float), (prob.spline.n_ctrl, 1))
+    return np.r_[P.T.ravel(), np.full(len(ALPHAS) * len(prob.times), 0.5)]
+
+
+def _active(values: dict, weight: float) -> dict[str, bool]:
+    """Which limits bind, at t = 0 and anywhere on the samples (slack below ACTIVE_TOL)."""
+    def near(v, bound):
+        return np.abs(np.abs(v) - bound) < ACTIVE_TOL * max(bound, 1.0)
+
+    tau = values["tau"] / op3.TORQUE_LIMIT
+    names = list(op3.JOINT_NAMES)
+    speed = values["qd"][:, [names.index(n) for n in op3.ACTUATED_JOINTS]] / op3.SPEED_LIMIT
+    torque = near(tau, 1.0) | near(tau + speed, 1.0)
+    fn = np.stack([values["force1"][:, 1], values["force2"][:, 1]], axis=1)
+    ft = np.stack([values["force1"][:, 0], values["force2"][:, 0]], axis=1)
+    moment = np.stack([values["moment1"][:, 0], values["moment2"][:, 0]], axis=1)
+    tol = ACTIVE_TOL * weight
+    cop = (np.abs(moment - op3.SOLE_TOE * fn) < tol * op3.SOLE_TOE) | (np.abs(moment - op3.SOLE_HEEL * fn) < tol * op3.SOLE_TOE)
+    friction = np.abs(np.abs(ft) - MU * fn) < tol
+    return {"torque_t0": bool(torque[0].any()), "torque_any": bool(torque.any()),
+            "cop": bool(cop[0].any()), "cop_any": bool(cop.any()),
+            "velocity_limit": bool(near(speed, 1.0).any()), "friction": bool(friction.any())}
+
+
+def _trajectory(values: dict, times) -> dict:
+    names = list(op3.JOINT_NAMES)
+    contacts = []
+    for p, side in enumerate(op3_pose.STANCE_ORDER, start=1):
+        force, moment = values[f"force{p}"], values[f"moment{p}"][:, 0]
+        cop = np.where(np.abs(force[:, 1]) > 1e-12, moment / np.where(force[:, 1] == 0, 1, force[:, 1]), 0.0)
+        contacts.append({"frame": op3.FOOT_LINKS[side], "force": force.tolist(), "moment": moment.tolist(),
+                         "cop": cop.tolist()})
+    return {"joint_names": names, "t": list(map(float, times)), "q": values["q"].tolist(),
+            "qdot": values["qd"].tolist(), "qddot": values["qdd"].tolist(), "tau": values["tau"].tolist(),
+            "tau_names": list(op3.ACTUATED_JOINTS), "com": values["com"].tolist(),
+            "com_vel": values["com_vel"].tolist(), "contacts": contacts}
+
+
+REPORT_POINTS = 8 * INTERVALS + 1
+
+
+def solve_op3(condition: Op3Condition, warm: dict | None = None) -> dict:
+    """Solve one BSB point; never raises for a solver failure or a pose that does not exist.
+
+    `warm` is an earlier result of the same step length and mass set: its decision vector
+    (`result["warm_start"]["x"]`) starts the solver, with the new initial pose put in place.
+    Contacts: foot p = 1 is the right foot at X = 0, p = 2 the left foot at X = sl; force is
+    [Fx, Fy] in the paper frame, cop the CoP X relative to the sole centre, moment about it.
+    """
+    base = {"model": "op3", "condition": condition.key(), "velocity": None, "success": False,
+            "iterations": 0, "solve_time_s": 0.0, "settings": settings()}
+    try:
+        pose = op3_pose.initial_pose(condition.hip_height, condition.step_length, condition.mass,
+                                     condition.com_x, condition.masses)
+    except ValueError as err:
+        return {**base, "status": "Initial_Pose_Infeasible", "error": str(err)}
+    prob = problem(condition.step_length, condition.masses)
+    z0 = np.asarray(pose["z"])
+    lbx, ubx = prob.lbx.copy(), prob.ubx.copy()
+    n = prob.spline.n_ctrl
+    lbx[0: n * prob.nz: n] = ubx[0: n * prob.nz: n] = z0  # first control point = initial pose (eq. 12)
+    x0 = _cold_start(prob, z0)
+    if warm and warm.get("warm_start") and len(warm["warm_start"]["x"]) == x0.size:
+        # the neighbour's motion with its first control point moved to the new pose (by the
+        # bounds below); a neighbour far enough away to put a leg out of reach starts cold instead
+        guess = np.clip(np.asarray(warm["warm_start"]["x"], dtype=float), lbx[: x0.size], ubx[: x0.size])
+        lifted = np.array(prob.lift(guess)).ravel()
+        g = np.array(prob.solver.get_function("nlp_g")(np.r_[guess, lifted], [condition.mass, 1.0]))
+        if np.isfinite(g).all():
+            x0 = guess
+    sign = 1.0 if condition.direction == "forward" else -1.0
+    start = time.perf_counter()
+    x0 = np.clip(x0, lbx[: x0.size], ubx[: x0.size])
+    sol = prob.solver(x0=np.r_[x0, np.array(prob.lift(x0)).ravel()], lbx=lbx, ubx=ubx, lbg=prob.lbg,
+                      ubg=prob.ubg, p=[condition.mass, sign])
+    elapsed = time.perf_counter() - start
+    stats = prob.solver.stats()
+    x = np.array(sol["x"]).ravel()[: x0.size]
+    times = np.linspace(0.0, prob.spline.duration, REPORT_POINTS)
+    values = evaluate(prob, x, condition.mass, times)
+    success = bool(stats["success"])
+    weight = (op3_pose.stance_model(condition.masses)[0].mass + condition.mass) * op3.GRAVITY
+    return {
+        **base,
+        "velocity": float(values["com_vel"][0, 0]) if success else None,
+        "success": success, "status": stats["return_status"], "iterations": int(stats["iter_count"]),
+        "solve_time_s": elapsed,
+        "active": _active(evaluate(prob, x, condition.mass, prob.spline.sample_times(SAMPLES)), weight),
+        "momentum_rates": {"Hdot": float(values["Hdot"][0, 0]),
+                           "Ldot_x": float(values["force1"][0, 0] + values["force2"][0, 0])},
+        "com_y": float(pose["com"][1]),
+        "pose": {"joint_names": pose["joint_names"], "q": pose["q"], "com": pose["com"]},
+        "trajectory": _trajectory(values, times),
+        "warm_start": {"x": x.tolist()},
+    }
+
+
+
+def resample(result: dict, points: int | None = None) -> dict:
+    """The trajectory of a solved result at `points` equally spaced times, or at the NLP's
+    constraint samples when `points` is None (for checks and the viewer)."""
+    condition = Op3Condition(**result["condition"])
+    prob = problem(condition.step_length, condition.masses)
+    times = prob.times if points is None else np.linspace(0.0, prob.spline.duration, points)
+    return _trajectory(evaluate(prob, result["warm_start"]["x"], condition.mass, times), times)

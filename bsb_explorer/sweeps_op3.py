@@ -1,0 +1,154 @@
+"""Sweeps of OP3 BSB points (paper Sec. 7.2, Fig. 6-9) and their post-processing.
+
+A sweep is a list of chains; a chain is a list of conditions solved in order in one worker process,
+each point warm-started from the last success before it (continuation along the mass). Chains run
+in parallel processes (concurrent.futures); every result goes to `on_result` as it arrives (the
+caller stores it), and conditions whose key is in `skip` are not solved again, so an interrupted
+sweep resumes where it stopped. Progress is a tqdm bar on stderr.
+"""
+
+from __future__ import annotations
+
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+from tqdm import tqdm
+
+from bsb_explorer.conditions import Op3Condition, stable_hash
+from bsb_explorer.models import op3, op3_pose
+from bsb_explorer.problems.op3_bsb import solve_op3
+
+MASS_GRID = tuple(round(0.1 * i, 1) for i in range(16))
+"""Object masses of Fig. 6: 0 to 1.5 kg in steps of 0.1 kg."""
+STEP_LENGTHS = (0.0, 0.5 * op3.FOOT_LENGTH)
+COM_Y_SAMPLE = 0.22
+"""CoM height of the mass curve (Fig. 7), m."""
+BASIN_MASSES = (0.0, 0.6)
+
+
+def condition_key(condition: Op3Condition) -> str:
+    """The key under which a condition counts as done in `skip`."""
+    return stable_hash(condition.key())
+
+
+def _solve_chain(chain: Sequence[Op3Condition]) -> list[dict]:
+    results, warm = [], None
+    for condition in chain:
+        result = solve_op3(condition, warm)
+        if not result["success"] and warm is not None:  # a continuation step can fall off: retry cold
+            cold = solve_op3(condition)
+            result = cold if cold["success"] else result
+        if result["success"]:
+            warm = result
+        results.append(result)
+    return results
+
+
+def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], None] | None = None,
+        skip: Iterable[str] = (), workers: int = 2, progress: bool = True) -> list[dict]:
+    """Solve every chain (in `workers` processes; 1 runs in this process) and return the results."""
+    done = set(skip)
+    todo = [[c for c in chain if condition_key(c) not in done] for chain in chains]
+    todo = [chain for chain in todo if chain]
+    bar = tqdm(total=sum(map(len, todo)), file=sys.stderr, disable=not progress, unit="NLP")
+    results: list[dict] = []
+
+    def collect(batch):
+        for result in batch:
+            results.append(result)
+            if on_result is not None:
+                on_result(result)
+        bar.update(len(batch))
+
+    if workers <= 1:
+        for chain in todo:
+            collect(_solve_chain(chain))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for future in as_completed([pool.submit(_solve_chain, chain) for chain in todo]):
+                collect(future.result())
+    bar.close()
+    return results
+
+
+def height_chains(step_length: float, direction: str = "forward", masses: str = "paper",
+                  mass_grid: Sequence[float] = MASS_GRID,
+                  hip_heights: Sequence[float] = op3_pose.HIP_HEIGHTS) -> list[list[Op3Condition]]:
+    """Fig. 6 and 8: one chain per hip height, along the mass."""
+    return [[Op3Condition(mass=m, hip_height=h, step_length=step_length, direction=direction, masses=masses)
+             for m in mass_grid] for h in hip_heights]
+
+
+def basin_chains(mass: float, masses: str = "paper", hip_height: float = 0.19,
+                 com_xs: Sequence[float] = op3_pose.BASIN_COM_X) -> list[list[Op3Condition]]:
+    """Fig. 9: one chain per direction, along the initial CoM X."""
+    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, masses=masses) for x in com_xs]
+            for d in ("forward", "backward")]
+
+
+def polynomial_fit(x: Sequence[float], y: Sequence[float], degrees: Sequence[int] = (3, 4, 5)) -> np.polynomial.Polynomial:
+    """Least-squares polynomial of the degree (3 to 5, as the paper) with the least leave-one-out error."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    best, best_err = None, np.inf
+    for degree in degrees:
+        if len(x) < degree + 2:
+            continue
+        err = 0.0
+        for i in range(len(x)):
+            mask = np.arange(len(x)) != i
+            err += (np.polynomial.Polynomial.fit(x[mask], y[mask], degree)(x[i]) - y[i]) ** 2
+        if err < best_err:
+            best, best_err = np.polynomial.Polynomial.fit(x, y, degree), err
+    if best is None:
+        raise ValueError("too few points for a cubic fit")
+    return best
+
+
+def mass_curve(points: Sequence[dict], com_y: float = COM_Y_SAMPLE) -> list[dict]:
+    """Fig. 7: the BSB at CoM height `com_y` per mass, from each mass's fit of BSB vs CoM height."""
+    out = []
+    for mass in sorted({p["condition"]["mass"] for p in points}):
+        good = [p for p in points if p["condition"]["mass"] == mass and p["success"]]
+        ys = [p["com_y"] for p in good]
+        if len(good) < 5 or not min(ys) <= com_y <= max(ys):
+            continue
+        fit = polynomial_fit(ys, [p["velocity"] for p in good])
+        out.append({"mass": mass, "velocity": float(fit(com_y))})
+    return out
+
+
+def critical_mass(curve: Sequence[dict]) -> float | None:
+    """The mass maximising the BSB, refined below the grid by the parabola through the best point
+    and its neighbours (the grid point itself where the best is at an end)."""
+    if not curve:
+        return None
+    masses = np.array([c["mass"] for c in curve])
+    speeds = np.abs([c["velocity"] for c in curve])
+    i = int(np.argmax(speeds))
+    if i == 0 or i == len(curve) - 1:
+        return float(masses[i])
+    a, b, _ = np.polyfit(masses[i - 1:i + 2], speeds[i - 1:i + 2], 2)
+    return float(-b / (2 * a)) if a < 0 else float(masses[i])
+
+
+def sweep_height(step_length: float, direction: str = "forward", masses: str = "paper", **kwargs) -> dict:
+    """Fig. 6-8 for one step length: every point, the mass curve at CoM Y = 0.22 m, the critical mass."""
+    points = run(height_chains(step_length, direction, masses), **kwargs)
+    curve = mass_curve(points)
+    best = max(curve, key=lambda c: abs(c["velocity"]), default=None)
+    return {"condition": {"model": "op3", "step_length": step_length, "direction": direction, "masses": masses},
+            "points": points,
+            "summary": {"mass_curve": curve, "com_y": COM_Y_SAMPLE, "critical_mass": critical_mass(curve),
+                        "peak_velocity": None if best is None else best["velocity"],
+                        "max_feasible_mass": max((p["condition"]["mass"] for p in points if p["success"]), default=None)}}
+
+
+def sweep_basin(mass: float, masses: str = "paper", **kwargs) -> dict:
+    """Fig. 9 for one object mass: forward and backward boundaries vs initial CoM X at hip 0.19 m."""
+    points = run(basin_chains(mass, masses), **kwargs)
+    by = {d: sorted((p for p in points if p["condition"]["direction"] == d), key=lambda p: p["condition"]["com_x"])
+          for d in ("forward", "backward")}
+    return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "masses": masses},
+            "points": points, "forward": by["forward"], "backward": by["backward"]}

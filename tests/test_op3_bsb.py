@@ -1,0 +1,157 @@
+"""Solved OP3 BSB points re-checked outside the NLP with Pinocchio (issue 3, item 7).
+
+Equalities (Newton's law for the whole body, inverse dynamics with the contact wrenches, fixed
+feet) hold at every time and are checked on a fine grid to solver tolerance. Inequalities are
+imposed at the NLP's constraint samples, where they hold to solver tolerance; between samples they
+may bulge a little (see `op3_bsb.SAMPLES`), and the fine grid checks that margin.
+"""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from bsb_explorer.conditions import Op3Condition
+from bsb_explorer.dynamics import plane
+from bsb_explorer.models import op3, op3_pose
+from bsb_explorer.problems import op3_bsb
+
+FINE = 761
+EQ_TOL = 1e-8
+SOLVER_TOL = 1e-6
+BETWEEN_SAMPLES = 0.08  # relative bulge allowed between samples (see op3_bsb.SAMPLES)
+
+
+CONDITIONS = [
+    Op3Condition(mass=0.6, hip_height=0.19),
+    Op3Condition(mass=1.2, hip_height=0.12, step_length=0.0635, direction="backward"),
+]
+
+
+@pytest.fixture(scope="module", params=CONDITIONS, ids=["sl0-forward", "sl-half-fl-backward"])
+def solved(request):
+    result = op3_bsb.solve_op3(request.param)
+    assert result["success"], result["status"]
+    return request.param, result
+
+
+def test_result_keys_follow_the_contract(solved):
+    _, result = solved
+    for key in ("model", "condition", "velocity", "success", "status", "iterations", "solve_time_s",
+                "active", "momentum_rates", "pose", "trajectory"):
+        assert key in result
+    traj = result["trajectory"]
+    assert traj["joint_names"] == list(op3.JOINT_NAMES)
+    assert traj["tau_names"] == list(op3.ACTUATED_JOINTS)
+    assert [c["frame"] for c in traj["contacts"]] == [op3.FOOT_LINKS[s] for s in op3_pose.STANCE_ORDER]
+    n = len(traj["t"])
+    assert np.shape(traj["q"]) == (n, 12) and np.shape(traj["tau"]) == (n, 9)
+    assert np.shape(traj["contacts"][0]["force"]) == (n, 2)
+    assert set(result["active"]) == {"torque_t0", "torque_any", "cop", "cop_any", "velocity_limit", "friction"}
+
+
+def test_equalities_hold_on_a_fine_grid(solved):
+    condition, result = solved
+    model = op3.with_object(op3.build_model(condition.masses), condition.mass)
+    data = model.createData()
+    traj = op3_bsb.resample(result, FINE)
+    total = sum(i.mass for i in model.inertias)
+    weight = total * op3.GRAVITY
+    g = plane.to_paper(model.gravity.linear)
+    soles = op3_pose.sole_positions(condition.step_length)
+    for k in range(FINE):
+        q, v, a = (np.array(traj[key][k]) for key in ("q", "qdot", "qddot"))
+        forces = [np.array(c["force"][k]) for c in traj["contacts"]]
+        moments = [c["moment"][k] for c in traj["contacts"]]
+        # Newton's law for the whole body: sum of contact forces = M (CoM acceleration - g)
+        pin.centerOfMass(model, data, q, v, a)
+        assert np.max(np.abs(sum(forces) - total * (plane.to_paper(data.acom[0]) - g))) < EQ_TOL * weight
+        # inverse dynamics with the contact wrenches: base rows vanish, joint rows are the torques
+        pin.framesForwardKinematics(model, data, q)
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        for side, x, force, moment in zip(op3_pose.STANCE_ORDER, soles, forces, moments):
+            sole = data.oMf[model.getFrameId(op3.SOLE_FRAMES[side])]
+            assert plane.to_paper(sole.translation) == pytest.approx([x, 0.0], abs=1e-12)  # feet fixed
+            assert plane.angle_of(sole.rotation) == pytest.approx(0.0, abs=1e-12)  # and flat
+            f3, m3 = plane.force_to_urdf(force, moment)
+            joint = model.frames[model.getFrameId(op3.SOLE_FRAMES[side])].parentJoint
+            fext[joint] += data.oMi[joint].actInv(pin.Force(f3, m3 + np.cross(sole.translation, f3)))
+        tau = pin.rnea(model, data, q, v, a, fext)
+        assert np.max(np.abs(tau[:3])) < EQ_TOL * weight
+        assert np.max(np.abs(tau[3:] - np.array(traj["tau"][k]))) < EQ_TOL * weight
+        assert q[op3.JOINT_NAMES.index("r_sho_pitch")] == q[op3.JOINT_NAMES.index("l_sho_pitch")]
+
+
+def test_initial_and_final_conditions(solved):
+    condition, result = solved
+    traj = result["trajectory"]
+    assert np.array(traj["q"][0]) == pytest.approx(result["pose"]["q"], abs=1e-9)  # eq. 12
+    assert traj["com_vel"][0][0] == pytest.approx(result["velocity"], abs=1e-12)
+    assert np.sign(result["velocity"]) == (1 if condition.direction == "forward" else -1)
+    model = op3.with_object(op3.build_model(condition.masses), condition.mass)
+    data = model.createData()
+    pin.centerOfMass(model, data, np.array(traj["q"][0]), np.array(traj["qdot"][0]), np.array(traj["qddot"][0]))
+    assert plane.to_paper(data.vcom[0])[0] == pytest.approx(result["velocity"], abs=1e-9)
+    assert abs(plane.to_paper(data.vcom[0])[1]) < SOLVER_TOL
+    assert abs(plane.to_paper(data.acom[0])[1]) < SOLVER_TOL
+    pin.centerOfMass(model, data, np.array(traj["q"][-1]), np.array(traj["qdot"][-1]), np.array(traj["qddot"][-1]))
+    low, high = op3_bsb.final_com_range(condition.step_length)
+    assert low - SOLVER_TOL <= plane.to_paper(data.com[0])[0] <= high + SOLVER_TOL  # eq. 15
+    assert np.max(np.abs(plane.to_paper(data.vcom[0]))) < SOLVER_TOL
+    assert np.max(np.abs(plane.to_paper(data.acom[0]))) < SOLVER_TOL
+
+
+def inequality_slacks(condition, traj) -> dict[str, float]:
+    """The worst normalised violation of every limit (negative: inside) along a trajectory."""
+    tau, qd = np.array(traj["tau"]) / op3.TORQUE_LIMIT, np.array(traj["qdot"])[:, 3:] / op3.SPEED_LIMIT
+    q = np.array(traj["q"])
+    weight = (op3_pose.stance_model(condition.masses)[0].mass + condition.mass) * op3.GRAVITY
+    out = {"torque": np.abs(tau).max() - 1, "speed": np.abs(qd).max() - 1, "hexagon": np.abs(tau + qd).max() - 1}
+    limits = [(q[:, op3.JOINT_NAMES.index(n)] - lo, hi - q[:, op3.JOINT_NAMES.index(n)])
+              for n, (lo, hi) in op3.JOINT_LIMITS.items()]
+    out["joint_range"] = -min(float(np.min(s)) for pair in limits for s in pair)
+    arm = q[:, op3.JOINT_NAMES.index("base_pitch")] + q[:, op3.JOINT_NAMES.index("r_sho_pitch")] - math.pi / 2
+    out["arm_orientation"] = max(np.max(-math.pi / 4 - arm), np.max(arm - math.pi / 2))
+    for c in traj["contacts"]:
+        force, moment = np.array(c["force"]), np.array(c["moment"])
+        out[f"{c['frame']} normal"] = -force[:, 1].min() / weight
+        out[f"{c['frame']} friction"] = (np.abs(force[:, 0]) - op3_bsb.MU * force[:, 1]).max() / weight
+        cop = np.maximum(moment - op3.SOLE_TOE * force[:, 1], op3.SOLE_HEEL * force[:, 1] - moment)
+        out[f"{c['frame']} cop"] = cop.max() / (weight * op3.SOLE_TOE)
+    return out
+
+
+def test_inequalities_hold_at_the_samples_to_solver_tolerance(solved):
+    condition, result = solved
+    slacks = inequality_slacks(condition, op3_bsb.resample(result))
+    assert max(slacks.values()) < SOLVER_TOL, slacks
+
+
+def test_inequalities_bulge_little_between_samples(solved):
+    condition, result = solved
+    slacks = inequality_slacks(condition, op3_bsb.resample(result, FINE))
+    assert max(slacks.values()) < BETWEEN_SAMPLES, slacks
+
+
+def test_other_body_points_stay_above_ground(solved):
+    condition, result = solved
+    model = op3.build_model(condition.masses)
+    data = model.createData()
+    for q in op3_bsb.resample(result, 191)["q"]:
+        pin.framesForwardKinematics(model, data, np.array(q))
+        for name in op3.CLEARANCE_FRAMES:
+            assert data.oMf[model.getFrameId(name)].translation[2] > -BETWEEN_SAMPLES * 0.01
+
+
+def test_object_mass_changes_the_boundary():
+    """At hip height 0.19 m the paper finds BSB(0.6 kg) larger than BSB(0 kg) (its Fig. 9)."""
+    light = op3_bsb.solve_op3(Op3Condition(mass=0.0, hip_height=0.19))
+    heavy = op3_bsb.solve_op3(Op3Condition(mass=0.6, hip_height=0.19), warm=light)
+    assert light["success"] and heavy["success"]
+    assert heavy["velocity"] > light["velocity"] > 0.3
+
+
+def test_infeasible_pose_is_reported_not_raised():
+    result = op3_bsb.solve_op3(Op3Condition(mass=0.0, hip_height=0.19, com_x=0.2))
+    assert result["success"] is False and result["status"] == "Initial_Pose_Infeasible"

@@ -1,0 +1,36 @@
+"""OP3 sweeps: resumable runs and the post-processing of Fig. 6-7."""
+
+import numpy as np
+import pytest
+
+from bsb_explorer import sweeps_op3
+
+
+def test_run_resumes_and_reports_every_point():
+    chains = sweeps_op3.height_chains(0.0, mass_grid=(0.0, 0.3), hip_heights=(0.19,))
+    seen = []
+    first = sweeps_op3.run(chains, on_result=seen.append, workers=1, progress=False)
+    assert [r["condition"]["mass"] for r in first] == [0.0, 0.3] and seen == first
+    assert all(r["success"] for r in first)
+    again = sweeps_op3.run(chains, skip={sweeps_op3.condition_key(c) for c in chains[0]}, workers=1, progress=False)
+    assert again == []
+
+
+def test_polynomial_fit_picks_a_degree_between_three_and_five():
+    x = np.linspace(0.19, 0.26, 21)
+    fit = sweeps_op3.polynomial_fit(x, 1 - 3 * (x - 0.2) ** 3)
+    assert fit.degree() in (3, 4, 5)
+    assert fit(0.22) == pytest.approx(1 - 3 * 0.02**3, abs=1e-9)
+
+
+def test_critical_mass_is_refined_below_the_grid():
+    curve = [{"mass": m, "velocity": 0.5 - (m - 0.73) ** 2} for m in np.arange(0, 1.51, 0.1)]
+    assert sweeps_op3.critical_mass(curve) == pytest.approx(0.73, abs=1e-9)
+
+
+def test_mass_curve_reads_each_mass_fit_at_the_sample_height():
+    points = [{"condition": {"mass": m}, "success": True, "com_y": y, "velocity": m + y}
+              for m in (0.0, 0.5) for y in np.linspace(0.19, 0.25, 8)]
+    curve = sweeps_op3.mass_curve(points, com_y=0.22)
+    assert [c["mass"] for c in curve] == [0.0, 0.5]
+    assert [c["velocity"] for c in curve] == pytest.approx([0.22, 0.72], abs=1e-9)
