@@ -101,9 +101,20 @@ def cmd_sweep(args: argparse.Namespace) -> None:
                     "points": [{k: p[k] for k in keep} for p in sweep["points"]]}
         _emit(document, args.json, lambda: _format_summary([sweep["summary"] | sweep["condition"]]))
     else:
-        from .sweeps_op3 import sweep_op3_cli
+        from .sweeps_op3 import stored_sweep
 
-        _emit(sweep_op3_cli(args), True)
+        kind, value = ("basin", args.mass) if args.basin else ("height", args.step_length or 0.0)
+        fields = {"mass": value if args.basin else 0.0, "step_length": 0.0 if args.basin else value,
+                  "direction": args.direction, "masses": args.masses}
+        condition = _condition(Op3Condition, fields, OP3_FLAGS)
+        if args.basin and args.mass is None:
+            raise BadInput("--mass: a basin sweep needs the object mass")
+        sweep = stored_sweep(kind, value, condition.direction, condition.masses, db=args.db,
+                             workers=args.workers)
+        keep = ("condition", "velocity", "success", "status", "active", "momentum_rates", "com_y")
+        document = {k: v for k, v in sweep.items() if k not in ("points", "forward", "backward")}
+        document["points"] = [{k: p.get(k) for k in keep} for p in sweep["points"]]
+        _emit(document, True)
 
 
 def cmd_table1(args: argparse.Namespace) -> None:
@@ -150,21 +161,34 @@ def cmd_serve(args: argparse.Namespace) -> None:
 def cmd_precompute(args: argparse.Namespace) -> None:
     from .precompute import precompute
 
-    _emit(precompute(db=args.db, suite=args.suite, workers=args.workers, dask_scheduler=args.dask_scheduler),
-          args.json, None)
+    try:
+        manifest = precompute(db=args.db, suite=args.suite, workers=args.workers,
+                              dask_scheduler=args.dask_scheduler)
+    except ValueError as err:
+        raise BadInput(f"--suite: {err}") from None
+    _emit(manifest, True)
+
+
+def _read_store(db: str | None):
+    from . import paths
+    from .store import Store
+
+    return Store(paths.readable_db(db), readonly=True)
 
 
 def cmd_summary(args: argparse.Namespace) -> None:
-    from .store import open_store
-
-    rows = open_store(args.db).summary()
+    rows = _read_store(args.db).summary()
     _emit({"rows": rows}, args.json, lambda: _format_summary(rows))
 
 
 def cmd_export(args: argparse.Namespace) -> None:
-    from .store import open_store
+    from .store import rows_to_csv
 
-    sys.stdout.write(open_store(args.db).export(args.format, model=args.model))
+    rows = _read_store(args.db).export_rows(args.model, {})
+    if args.format == "csv" and not args.json:
+        sys.stdout.write(rows_to_csv(rows, args.model))
+    else:
+        _emit({"model": args.model, "rows": rows}, True)
 
 
 # --- parser ----------------------------------------------------------------------------------------
@@ -199,8 +223,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("solve", cmd_solve, "Solve one BSB point.")
     condition_args(p, with_mass=True)
-    p = command("sweep", cmd_sweep, "Sweep the BSB over object mass (reduced) or the OP3 suites.")
+    p = command("sweep", cmd_sweep, "Sweep the BSB over object mass (reduced), or over hip height and "
+                "mass (op3, Fig. 6-8; --basin: over CoM X at hip 0.19 m, Fig. 9).")
     condition_args(p, with_mass=False)
+    p.add_argument("--mass", type=float, help="op3 --basin: object mass, kg")
+    p.add_argument("--basin", action="store_true", help="op3: the basin in CoM X - X velocity")
     p.add_argument("--mass-step", type=float, default=0.05)
     p.add_argument("--db", help="op3: resumable SQLite file")
     p.add_argument("--workers", type=int, default=1)
@@ -231,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("export", cmd_export, "Export stored results.")
     p.add_argument("--db")
     p.add_argument("--format", choices=["csv", "json"], default="csv")
-    p.add_argument("--model", choices=["reduced", "op3", "lifting"])
+    p.add_argument("--model", choices=["reduced", "op3", "lifting"], default="reduced")
     return parser
 
 

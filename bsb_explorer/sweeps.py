@@ -120,8 +120,9 @@ def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None,
 
     onset = [_onset_limits(problem, curve.best[m]) for m in grid]
     bracket = first_true_bracket(grid, [torque for torque, _ in onset])
-    if not any(cop for _, cop in onset) or onset[0][0]:
-        transition = 0.0  # the CoP bound never limits: torque governs from m = 0 (paper's "N/A" rows)
+    first = problem.active_constraints(curve.best[grid[0]], problem.trajectory(curve.best[grid[0]], problem.sample_times))
+    if onset[0][0] or (first["torque_any"] and not first["cop"]):
+        transition = 0.0  # torque governs from m = 0, the CoP bound is not the limit (paper's "N/A" rows)
     elif bracket is None:
         transition = None
     else:

@@ -152,3 +152,24 @@ def sweep_basin(mass: float, masses: str = "paper", **kwargs) -> dict:
           for d in ("forward", "backward")}
     return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "masses": masses},
             "points": points, "forward": by["forward"], "backward": by["backward"]}
+
+
+def stored_sweep(kind: str, value: float, direction: str = "forward", masses: str = "paper",
+                 db: str | None = None, workers: int = 2, progress: bool = True) -> dict:
+    """A Fig. 6-8 height sweep (kind "height", value = step length) or a Fig. 9 basin (kind "basin",
+    value = object mass), resumable into the SQLite store at `db` when one is given."""
+    on_result, skip = None, set()
+    if db is not None:
+        from .store import Store
+
+        store = Store(db)
+        chains = height_chains(value, direction, masses) if kind == "height" else basin_chains(value, masses)
+        skip = {condition_key(c) for chain in chains for c in chain if store.get_result(c) is not None}
+
+        def on_result(result: dict) -> None:
+            store.put_results([result])
+
+    if kind == "height":
+        return sweep_height(value, direction, masses, on_result=on_result, skip=skip, workers=workers,
+                            progress=progress)
+    return sweep_basin(value, masses, on_result=on_result, skip=skip, workers=workers, progress=progress)

@@ -6,6 +6,13 @@ import pytest
 from bsb_explorer import sweeps_op3
 
 
+def test_run_skips_every_stored_condition_without_solving():
+    chains = sweeps_op3.height_chains(0.0, mass_grid=(0.0, 0.3), hip_heights=(0.19, 0.12))
+    skip = {sweeps_op3.condition_key(c) for chain in chains for c in chain}
+    assert sweeps_op3.run(chains, skip=skip, workers=1, progress=False) == []
+
+
+@pytest.mark.slow
 def test_run_resumes_and_reports_every_point():
     chains = sweeps_op3.height_chains(0.0, mass_grid=(0.0, 0.3), hip_heights=(0.19,))
     seen = []

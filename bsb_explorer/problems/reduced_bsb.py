@@ -284,7 +284,7 @@ class ReducedBSB:
             "friction": bool(np.max(np.abs(ft) / np.maximum(self.mech.mu * fn, 1e-12)) >= near),
         }
 
-    def result(self, sol: RawSolution, frames: int = 81) -> dict:
+    def result(self, sol: RawSolution, frames: int = 41) -> dict:
         """The public result of one solve (docs/CONTRACTS.md): objective, status, limits, momenta, motion."""
         check = self.trajectory(sol, self.sample_times)
         motion = self.trajectory(sol, np.linspace(0.0, self.disc.duration, frames))
@@ -305,7 +305,8 @@ class ReducedBSB:
                 "Ldot_x": float(motion["force"][0, 0]) if sol.success else None,
             },
             "pose": {"joint_names": names, "q": motion["q"][0].tolist()},
-            "trajectory": {
+            # An infeasible iterate's motion means nothing; leaving it out keeps the shipped store small.
+            "trajectory": None if not sol.success else {
                 "joint_names": names,
                 "tau_names": names,
                 "t": motion["t"].tolist(),

@@ -1,0 +1,109 @@
+"""The FastAPI application: routers, the job queue's lifetime, the page and plotly.js.
+
+`create_app` builds everything around one database file; the queue's executor starts with the app
+(lifespan) and stops with it, its running jobs going back to the queue.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import math
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from pathlib import Path
+from typing import Any
+
+import plotly
+from fastapi import Depends, FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, Response
+from fastapi.staticfiles import StaticFiles
+
+from .. import paths
+from ..conditions import MODELS
+from ..jobs import JobQueue, make_executor
+from ..store import ModelUnavailable, Store
+from . import routes_bsb, routes_jobs, routes_lifting, routes_op3
+from .deps import OrjsonResponse, require_token
+
+PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+# Recent FastAPI traces, meters and logs every request through OpenTelemetry unless told not to, which
+# costs about as much as serving a cached curve; older versions have no such option.
+NO_TELEMETRY = ({"telemetry": {"tracing": False, "metrics": False, "logs": False, "operation_spans": False}}
+                if "telemetry" in inspect.signature(FastAPI.__init__).parameters else {})
+MAX_QUEUED_PER_CLIENT = 50
+
+
+def _renderable(obj: Any) -> Any:
+    """`obj` with what JSON cannot hold (non-finite floats, integers beyond 64 bits) as strings."""
+    if isinstance(obj, dict):
+        return {k: _renderable(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_renderable(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj) or isinstance(obj, int) and not -2**63 <= obj < 2**64:
+        return str(obj)
+    return obj
+
+
+def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: str | None = None,
+               token: str | None = None, viewer: Any = None, *,
+               max_queued_per_client: int = MAX_QUEUED_PER_CLIENT) -> FastAPI:
+    """The app over the database at `db_path`, running jobs on `workers` local processes (None: one per
+    core; 0: none, jobs only queue) or the Dask cluster at `dask_scheduler`. With a `token`, POST and
+    DELETE need `Authorization: Bearer <token>`. `viewer` is the 3D view the viewer routes drive."""
+    store = Store(db_path)
+    queue = JobQueue(store)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        for model in MODELS:  # load the engine now rather than in the first request
+            store.available(model)
+        queue.start(make_executor(workers, dask_scheduler))
+        try:
+            yield
+        finally:
+            queue.stop()
+            store.close()
+
+    app = FastAPI(title="bsb-explorer", version="0.1.0", lifespan=lifespan, default_response_class=OrjsonResponse,
+                  **NO_TELEMETRY,
+                  description="Balanced state boundaries of a humanoid holding an object: stored results and a "
+                              "solve queue. See docs/API.md.")
+    app.state.store = store
+    app.state.queue = queue
+    app.state.token = token
+    app.state.viewer = viewer
+    app.state.max_queued_per_client = max_queued_per_client
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid(request: Request, exc: RequestValidationError) -> Response:
+        # FastAPI's own handler fails to render the inf, nan or huge integer it is rejecting (a 500
+        # for a 422): echo such inputs as text.
+        return OrjsonResponse({"detail": _renderable(jsonable_encoder(exc.errors()))}, status_code=422)
+
+    @app.exception_handler(ModelUnavailable)
+    async def model_unavailable(request: Request, exc: ModelUnavailable) -> Response:
+        return OrjsonResponse({"detail": str(exc)}, status_code=404)
+
+    writes = [Depends(require_token)]
+    for module in (routes_bsb, routes_op3, routes_lifting):
+        app.include_router(module.router)
+    app.include_router(routes_jobs.router, dependencies=writes)
+    # The dashboard's viewer routes, where that module is part of the build.
+    if importlib.util.find_spec(f"{__package__}.routes_viewer") is not None:
+        from . import routes_viewer
+
+        app.include_router(routes_viewer.router, dependencies=writes)
+
+    @app.get("/static/plotly.min.js", include_in_schema=False)
+    async def plotly_js() -> Response:
+        # From the installed plotly package: the page works offline, with no CDN.
+        return FileResponse(PLOTLY_JS, media_type="text/javascript",
+                            headers={"Cache-Control": "public, max-age=86400"})
+
+    static = paths.static_dir()
+    if static.is_dir():
+        app.mount("/", StaticFiles(directory=static, html=True), name="static")
+    return app

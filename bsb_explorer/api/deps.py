@@ -1,0 +1,115 @@
+"""What the routers share: the store and queue of the app, the write token, the client's identity and
+the responses built from cached, pre-serialised JSON (with ETag / 304)."""
+
+from __future__ import annotations
+
+import secrets
+from functools import lru_cache
+from typing import Annotated, Any, TypeVar
+from urllib.parse import parse_qsl
+
+import orjson
+from fastapi import Depends, HTTPException, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, Response
+from pydantic import BaseModel, ValidationError
+
+from ..jobs import JobQueue
+from ..store import Cached, Store
+
+HINT = "POST /api/solves"
+READ_METHODS = ("GET", "HEAD", "OPTIONS")
+
+
+class OrjsonResponse(JSONResponse):
+    """JSON through orjson (numpy values allowed)."""
+
+    def render(self, content: Any) -> bytes:
+        return orjson.dumps(content, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+# Dependencies are async so that FastAPI calls them inline instead of hopping to its thread pool.
+async def get_store(request: Request) -> Store:
+    return request.app.state.store
+
+
+async def get_queue(request: Request) -> JobQueue:
+    return request.app.state.queue
+
+
+async def client_id(request: Request) -> str:
+    """Who is asking, for the per-client cap on queued jobs."""
+    return request.client.host if request.client else "unknown"
+
+
+async def require_token(request: Request) -> None:
+    """Writes (POST, DELETE) need `Authorization: Bearer <token>` when the app has a token, which the
+    server sets when it listens beyond loopback; reads never do."""
+    token: str | None = request.app.state.token
+    if token is None or request.method in READ_METHODS:
+        return
+    given = request.headers.get("authorization", "").encode()
+    if not secrets.compare_digest(given, f"Bearer {token}".encode()):
+        raise HTTPException(401, "a token is required: Authorization: Bearer <token>",
+                            headers={"WWW-Authenticate": "Bearer"})
+
+
+StoreDep = Annotated[Store, Depends(get_store)]
+QueueDep = Annotated[JobQueue, Depends(get_queue)]
+ClientDep = Annotated[str, Depends(client_id)]
+
+
+def cached_response(request: Request, cached: Cached, missing: str) -> Response:
+    """200 with the cached body and its ETag, 304 when the client has that ETag, or 404 with a hint
+    to queue the solve when nothing is stored."""
+    if cached.body is None:
+        return OrjsonResponse({"detail": missing, "hint": HINT}, status_code=404)
+    headers = {"ETag": cached.etag, "Cache-Control": "no-cache"}  # revalidate: new solves change answers
+    if request.headers.get("if-none-match") == cached.etag:
+        return Response(status_code=304, headers=headers)
+    return Response(cached.body, media_type="application/json", headers=headers)
+
+
+@lru_cache(maxsize=4096)
+def _result_keys(condition: Any) -> tuple[dict, tuple]:
+    """A (frozen, hashable) condition's rounded key and its response-cache key, worked out once."""
+    key = condition.key()
+    return key, ("result", *sorted(key.items()))
+
+
+def result_response(request: Request, condition: Any, missing: str) -> Response:
+    """The full stored result of a condition (cached), or 404 with the hint."""
+    store: Store = request.app.state.store
+    key, cache_key = _result_keys(condition)
+    cached = store.cached_json(cache_key, key, lambda: store.get_result(condition))
+    return cached_response(request, cached, missing)
+
+
+Q = TypeVar("Q", bound=BaseModel)
+
+
+@lru_cache(maxsize=4096)
+def _validated(model: type[Q], query_string: str) -> Q | tuple:
+    try:
+        return model.model_validate(dict(parse_qsl(query_string, keep_blank_values=True)))
+    except ValidationError as e:
+        return tuple(e.errors(include_url=False))
+
+
+def read_query(request: Request, model: type[Q]) -> Q:
+    """The query string validated as `model`, for the hot read routes. FastAPI's own query-model path
+    costs about 0.1 ms a request; this validates with the same schema once per distinct query string
+    and raises the same 422. Routes declare the parameters with `query_openapi(model)`."""
+    result = _validated(model, request.scope["query_string"].decode("latin-1"))
+    if isinstance(result, tuple):
+        raise RequestValidationError([{**e, "loc": ("query", *e["loc"])} for e in result])
+    return result
+
+
+def query_openapi(model: type[BaseModel]) -> dict:
+    """The OpenAPI `parameters` of a query model, for a route that reads it with `read_query`."""
+    schema = model.model_json_schema()
+    required = set(schema.get("required", ()))
+    return {"parameters": [{"name": name, "in": "query", "required": name in required, "schema": prop,
+                            **({"description": prop["description"]} if "description" in prop else {})}
+                           for name, prop in schema["properties"].items()]}

@@ -1,0 +1,86 @@
+"""The solve queue over REST: submit a condition or a sweep (deduplicated; answered from the store
+when already solved), follow a job, list jobs, cancel a queued one."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Path, Query, Request
+from fastapi.responses import Response
+
+from ..store import QueueFull, Store
+from .deps import ClientDep, OrjsonResponse, QueueDep, StoreDep
+from .schemas import Job, Jobs, JobsQuery, Missing, ReducedSweep, SolveRequest
+
+router = APIRouter(prefix="/api", tags=["solves"])
+JobId = Annotated[int, Path(ge=1, le=2**63 - 1)]
+UNKNOWN = {404: {"model": Missing, "description": "no such job"}}
+
+
+def job_view(store: Store, job: dict, with_result: bool = True) -> dict:
+    """A job row as the API shows it; a done job carries its stored result (point or curve)."""
+    view = {k: job[k] for k in ("id", "state", "model", "error", "worker", "created", "started", "finished")}
+    view |= {"progress": float(job["progress"]), "condition": job["payload"].get("condition"),
+             "sweep": job["kind"] == "sweep", "result": None}
+    if with_result and job["state"] == "done":
+        if job["kind"] == "sweep":
+            view["result"] = store.curve(job["model"], job["payload"]["condition"])
+        elif job["kind"] == "solve":
+            view["result"] = store.result_by_key(job["key"])
+    return view
+
+
+@router.post("/solves", status_code=202, response_model=Job,
+             responses={200: {"model": Job, "description": "already stored: the result, no job"},
+                        401: {"model": Missing}, 429: {"model": Missing, "description": "too many queued jobs"}})
+def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDep, client: ClientDep) -> Response:
+    """Queue one solve, or a sweep over the object mass; the same request again returns the same
+    job, and one already stored answers 200 with the result."""
+    sweep = isinstance(body, ReducedSweep)
+    fixed = body.condition.model_dump()
+    if sweep:
+        stored = store.curve(body.model, fixed) if store.curve_summary(body.model, fixed) is not None else None
+    else:
+        stored = store.get_result(body.condition)
+    if stored is not None:
+        condition = stored["condition"]
+        return OrjsonResponse(Job(id=None, state="done", progress=1.0, model=body.model, condition=condition,
+                                  sweep=sweep, result=stored).model_dump(), status_code=200)
+    options = {"client": client, "max_queued": request.app.state.max_queued_per_client}
+    try:
+        if sweep:
+            job, _ = queue.submit_sweep(body.model, fixed, **options)
+        else:
+            job, _ = queue.submit_solve(body.condition, **options)
+    except QueueFull as e:
+        return OrjsonResponse({"detail": str(e)}, status_code=429)
+    return OrjsonResponse(job_view(store, job, with_result=False), status_code=202)
+
+
+@router.get("/solves", response_model=Jobs)
+def list_jobs(query: Annotated[JobsQuery, Query()], store: StoreDep) -> Response:
+    """The newest jobs (without results), optionally in one state."""
+    jobs = store.jobs(query.state, query.limit)
+    return OrjsonResponse({"jobs": [job_view(store, j, with_result=False) for j in jobs]})
+
+
+@router.get("/solves/{job_id}", response_model=Job, responses=UNKNOWN)
+def get_job(job_id: JobId, store: StoreDep) -> Response:
+    """State, progress (0..1), and the result once done or the error once failed."""
+    job = store.job(job_id)
+    if job is None:
+        return OrjsonResponse({"detail": f"no job {job_id}"}, status_code=404)
+    return OrjsonResponse(job_view(store, job))
+
+
+@router.delete("/solves/{job_id}", response_model=Job,
+               responses={**UNKNOWN, 401: {"model": Missing}, 409: {"model": Missing, "description": "not queued"}})
+def cancel(job_id: JobId, store: StoreDep) -> Response:
+    """Cancel a queued job (a running one runs to its end)."""
+    job = store.cancel_job(job_id)
+    if job is None:
+        return OrjsonResponse({"detail": f"no job {job_id}"}, status_code=404)
+    if job["state"] != "cancelled":
+        return OrjsonResponse({"detail": f"job {job_id} is {job['state']}; only a queued job can be cancelled"},
+                              status_code=409)
+    return OrjsonResponse(job_view(store, job, with_result=False))

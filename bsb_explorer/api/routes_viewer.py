@@ -1,0 +1,63 @@
+"""The 3D view over REST: which stored motion the viser viewer plays, and where the viewer listens.
+
+The viewer (`bsb_explorer.viewer.Viewer`) is the app's `state.viewer`; a server started without one
+answers 404 here, and the page then leaves its 3D panel out.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Union
+
+from fastapi import APIRouter, Request
+from fastapi.responses import Response
+from pydantic import BaseModel, Field
+
+from .deps import HINT, OrjsonResponse, StoreDep
+from .schemas import LiftingSolve, Missing, Op3Solve, ReducedSolve
+
+router = APIRouter(prefix="/api/viewer", tags=["viewer"])
+
+# A selection names one stored point exactly as a single solve request does: {"model", "condition"}.
+ViewerSelect = Annotated[Union[ReducedSolve, Op3Solve, LiftingSolve], Field(discriminator="model")]
+
+
+class ViewerState(BaseModel):
+    """Where the viser viewer listens and which motion it shows."""
+
+    url: str
+    port: int
+    selected: dict[str, Any] | None = Field(description="{model, condition} of the motion shown, or None")
+
+
+NO_VIEWER = {404: {"model": Missing, "description": "this server runs no 3D view, or the motion is not stored"}}
+
+
+def _state(viewer: Any) -> dict:
+    return {"url": viewer.url, "port": viewer.port, "selected": viewer.selected}
+
+
+def _no_viewer() -> Response:
+    return OrjsonResponse({"detail": "this server runs no 3D view"}, status_code=404)
+
+
+@router.get("", response_model=ViewerState, responses=NO_VIEWER)
+def viewer_state(request: Request) -> Response:
+    """The viewer's address (the page embeds it) and the motion it shows."""
+    viewer = request.app.state.viewer
+    return _no_viewer() if viewer is None else OrjsonResponse(_state(viewer))
+
+
+@router.post("/select", response_model=ViewerState, responses={**NO_VIEWER, 409: {"model": Missing, "description": "stored, but infeasible: no motion"}})
+def select(body: ViewerSelect, request: Request, store: StoreDep) -> Response:
+    """Show the stored motion of one condition in the viewer, looping from its start."""
+    viewer = request.app.state.viewer
+    if viewer is None:
+        return _no_viewer()
+    result = store.get_result(body.condition)
+    if result is None:
+        return OrjsonResponse({"detail": "no stored solution for this condition", "hint": HINT}, status_code=404)
+    if not (result.get("trajectory") or {}).get("t"):
+        return OrjsonResponse({"detail": f"the stored solution has no motion to show ({result.get('status')})"},
+                              status_code=409)
+    viewer.show(result)
+    return OrjsonResponse(_state(viewer))

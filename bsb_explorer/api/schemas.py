@@ -1,0 +1,242 @@
+"""The wire format of the REST API: query and body models (all validation lives here) and the
+response models that document it in the OpenAPI.
+
+Ranges and types come from the condition models of `bsb_explorer.conditions`; the query models here
+are those conditions with a parameter left out (the one a curve runs along) or made optional (export
+filters). Every model forbids unknown fields, so a misspelt parameter is a 422 naming it.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, create_model, model_validator
+
+from ..conditions import MODELS, LiftingCondition, Op3Condition, ReducedCondition
+from ..store import JOB_STATES
+
+STRICT = ConfigDict(extra="forbid", frozen=True)
+ModelName = Literal["reduced", "op3", "lifting"]
+
+
+def _fields(model: type[BaseModel], names: tuple[str, ...]) -> dict[str, Any]:
+    """`model`'s fields `names`, with their types, ranges and defaults, for create_model."""
+    return {n: (model.model_fields[n].annotation, model.model_fields[n]) for n in names}
+
+
+def derive(name: str, model: type[BaseModel], keep: tuple[str, ...], doc: str, **extra: Any) -> type[BaseModel]:
+    """A model of `model`'s fields `keep` (plus `extra` create_model fields)."""
+    return create_model(name, __config__=STRICT, __doc__=doc, **extra, **_fields(model, keep))
+
+
+# -- queries --------------------------------------------------------------------------------------
+
+ReducedCurveQuery = derive("ReducedCurveQuery", ReducedCondition, ("model", "torque_scale", "bos_scale", "direction"),
+                           "A reduced-model curve: every parameter but the object mass.")
+Op3HeightCurveQuery = derive("Op3HeightCurveQuery", Op3Condition, ("mass", "step_length", "direction", "masses"),
+                             "OP3 BSB velocity against hip height (paper Fig. 9-10).")
+Op3BasinQuery = derive("Op3BasinQuery", Op3Condition, ("mass", "hip_height", "step_length", "masses"),
+                       "OP3 forward and backward BSB velocity against the initial CoM X (the basin).")
+Op3MassCurveQuery = derive(
+    "Op3MassCurveQuery", Op3Condition, ("step_length", "direction", "masses"),
+    "OP3 BSB velocity against object mass, at the stored hip height whose initial CoM height is nearest com_y.",
+    com_y=(Annotated[float, Field(ge=0.05, le=0.4, allow_inf_nan=False, description="initial CoM height, m")], 0.22),
+)
+
+
+def _filter_fields() -> dict[str, Any]:
+    """Every condition parameter of every model as an optional filter with its range."""
+    fields: dict[str, Any] = {}
+    for model in MODELS.values():
+        for name, info in model.model_fields.items():
+            if name != "model" and name not in fields:
+                kind = Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation
+                fields[name] = (kind | None, Field(None, description=info.description))
+    return fields
+
+
+_ExportFilters = create_model("_ExportFilters", __config__=STRICT, **_filter_fields())
+
+
+class ExportQuery(_ExportFilters):
+    """Stored points of one model as CSV or JSON, optionally filtered by any of its parameters."""
+
+    format: Literal["csv", "json"] = "csv"
+    model: ModelName = "reduced"
+
+    @model_validator(mode="after")
+    def _filters_belong_to_model(self) -> ExportQuery:
+        own = MODELS[self.model].model_fields
+        for name in _ExportFilters.model_fields:
+            if getattr(self, name) is not None and name not in own:
+                raise ValueError(f"{name} is not a parameter of model {self.model}")
+        return self
+
+    def filters(self) -> dict:
+        """The given filters as {column: value}."""
+        return {n: v for n in _ExportFilters.model_fields if (v := getattr(self, n)) is not None}
+
+
+class JobsQuery(BaseModel):
+    """Which jobs to list."""
+
+    model_config = STRICT
+    state: Literal[JOB_STATES] | None = None  # type: ignore[valid-type]
+    limit: Annotated[int, Field(ge=1, le=1000)] = 100
+
+
+# -- the solve request ----------------------------------------------------------------------------
+
+ReducedSweepCondition = derive("ReducedSweepCondition", ReducedCondition,
+                               ("model", "torque_scale", "bos_scale", "direction"),
+                               "A reduced-model sweep over the object mass.")
+
+
+class _Solve(BaseModel):
+    model_config = STRICT
+
+
+class ReducedSolve(_Solve):
+    """One BSB point of the reduced model."""
+
+    model: Literal["reduced"]
+    sweep: Literal[False] = False
+    condition: ReducedCondition
+
+
+class ReducedSweep(_Solve):
+    """A sweep of the reduced model over the object mass, with its summary."""
+
+    model: Literal["reduced"]
+    sweep: Literal[True]
+    condition: ReducedSweepCondition
+
+
+class Op3Solve(_Solve):
+    """One BSB point of the OP3 model."""
+
+    model: Literal["op3"]
+    sweep: Literal[False] = False
+    condition: Op3Condition
+
+
+class LiftingSolve(_Solve):
+    """One lifting trajectory optimisation."""
+
+    model: Literal["lifting"]
+    sweep: Literal[False] = False
+    condition: LiftingCondition
+
+
+def _request_tag(body: Any) -> str | None:
+    """Which request a body is: its model, and "-sweep" when it asks for a sweep."""
+    if not isinstance(body, dict):
+        return None
+    return f"{body.get('model')}-sweep" if body.get("sweep") is True else str(body.get("model"))
+
+
+SolveRequest = Annotated[
+    Union[
+        Annotated[ReducedSolve, Tag("reduced")],
+        Annotated[ReducedSweep, Tag("reduced-sweep")],
+        Annotated[Op3Solve, Tag("op3")],
+        Annotated[LiftingSolve, Tag("lifting")],
+    ],
+    Discriminator(_request_tag, custom_error_type="model",
+                  custom_error_message="model must be reduced, op3 or lifting; sweep: true is for reduced only"),
+]
+
+
+# -- responses (documentation; handlers send pre-serialised bytes) --------------------------------
+
+
+class Point(BaseModel):
+    """One point of a curve: its position along the curve's axis and the solve's outcome."""
+
+    model_config = ConfigDict(extra="allow")
+    velocity: float | None = Field(description="BSB velocity at onset, m/s (None where infeasible)")
+    success: bool | None
+    status: str | None
+    iterations: int | None
+    solve_time_s: float | None
+    active: dict[str, bool] | None = Field(description="which limits are active")
+    momentum_rates: dict[str, float] | None = Field(description="Hdot and Ldot_x at onset")
+
+
+class Curve(BaseModel):
+    """Points along one axis with the sweep's summary; `stored` says the sweep finished."""
+
+    condition: dict[str, Any]
+    stored: bool
+    points: list[Point]
+    summary: dict[str, float | None] | None
+
+
+class Basin(BaseModel):
+    forward: list[Point]
+    backward: list[Point]
+    condition: dict[str, Any]
+
+
+class Result(BaseModel):
+    """One full stored result (docs/CONTRACTS.md), trajectory and pose included."""
+
+    model_config = ConfigDict(extra="allow")
+    model: str
+    condition: dict[str, Any]
+    settings_hash: str
+
+
+class Missing(BaseModel):
+    detail: str
+    hint: str | None = None
+
+
+class Job(BaseModel):
+    """A queued solve or sweep; `result` once done, `error` once failed."""
+
+    id: int | None
+    state: Literal[JOB_STATES]  # type: ignore[valid-type]
+    progress: float = 0.0
+    model: str | None = None
+    condition: dict[str, Any] | None = None
+    sweep: bool = False
+    result: dict[str, Any] | None = None
+    error: str | None = None
+    worker: str | None = None
+    created: float | None = None
+    started: float | None = None
+    finished: float | None = None
+
+
+class Jobs(BaseModel):
+    jobs: list[Job]
+
+
+class Health(BaseModel):
+    status: Literal["ok"]
+    db: str
+    results: int
+    jobs: dict[str, int]
+    models: dict[str, int]
+
+
+class Parameter(BaseModel):
+    """The valid range of one parameter (min/max/default/step/grid) or its values."""
+
+    model_config = ConfigDict(extra="allow")
+    default: Any = None
+
+
+class ModelInfo(BaseModel):
+    name: str
+    available: bool = Field(description="whether this build can solve it")
+    parameters: dict[str, Parameter]
+
+
+class Models(BaseModel):
+    models: list[ModelInfo]
+
+
+class SummaryRows(BaseModel):
+    rows: list[dict[str, Any]]

@@ -1,0 +1,415 @@
+"""The solve queue: durable job rows in the store, run by an Executor.
+
+A job is a row of the store's `jobs` table (queued -> running -> done | failed, or cancelled while
+queued), deduplicated by the key of what it produces (the result's or the curve's storage key), so
+the same condition asked twice is one job. `JobQueue` runs one dispatcher thread per executor slot:
+each claims the next queued row, hands its task to the executor, writes the returned result into the
+store and marks the row. Only this process writes the database; workers only compute, so a remote
+Dask worker needs no access to the file.
+
+Executors: `LocalExecutor` keeps one worker process per slot and talks to it over a pipe, so a worker
+that crashes or passes its wall-time limit is killed and replaced and only its own job fails;
+`DaskExecutor` submits the same task functions to a distributed cluster. On-demand solves and
+precompute sweeps use the same path.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib
+import logging
+import multiprocessing as mp
+import os
+import queue
+import signal
+import sys
+import threading
+import time
+import traceback
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any, Protocol
+
+from .conditions import parse_condition
+from .store import ACTIVE_STATES, Store
+
+log = logging.getLogger(__name__)
+Progress = Callable[[int, int], None]
+ERROR_CHARS = 4000  # the tail of a traceback kept in a failed job's error
+
+
+def solve_task(payload: dict, progress: Progress) -> dict:
+    """One NLP: `engine.solve` of the payload's condition."""
+    from . import engine
+
+    return engine.solve(parse_condition(payload["model"], payload["condition"]))
+
+
+def sweep_task(payload: dict, progress: Progress) -> dict:
+    """A sweep over the object mass of one condition (`sweeps.sweep_reduced`)."""
+    from . import sweeps
+    from .precompute import MASS_STEP
+
+    if payload["model"] != "reduced":
+        raise ValueError(f"no sweep for model {payload['model']!r}")
+    c = payload["condition"]
+    return sweeps.sweep_reduced(c["torque_scale"], c["bos_scale"], c["direction"], MASS_STEP, progress)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """What a job of one kind runs and what becomes of its return value."""
+
+    target: str  # "module:function", called in the worker as function(payload, progress)
+    timeout_s: float  # default wall-time limit
+    priority: int  # lower runs first: a user's point before a precompute sweep
+    save: Callable[[Store, dict], Any] | None  # writes the return value; None stores nothing
+
+
+KINDS: dict[str, Kind] = {
+    "solve": Kind("bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result])),
+    "sweep": Kind("bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep),
+}
+
+
+def register_test_kind(name: str, target: str, timeout_s: float = 60.0) -> None:
+    """Test hook only: a job kind that stores nothing, for tests whose jobs sleep, crash or hang."""
+    KINDS[name] = Kind(target, timeout_s, 0, None)
+
+
+def _call(target: str, payload: dict, progress: Progress) -> dict:
+    module, _, function = target.partition(":")
+    return getattr(importlib.import_module(module), function)(payload, progress)
+
+
+class JobFailed(Exception):
+    """A job's own failure (its task raised, its worker died or it ran too long); the text is stored."""
+
+
+class Executor(Protocol):
+    """Runs task functions somewhere; `run` blocks its calling thread and is called from `slots` threads."""
+
+    slots: int
+
+    def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
+            started: Callable[[str], None]) -> dict:
+        """The task's return value; raises JobFailed. `started` gets a label of the worker it runs on."""
+        ...
+
+    def close(self) -> None:
+        """Stop the workers; a `run` in progress raises."""
+        ...
+
+
+# -- local worker processes -----------------------------------------------------------------------
+
+
+def _die_with_parent(parent: int) -> None:
+    """Have Linux kill this worker when the server dies, even by SIGKILL, so no orphan solves on."""
+    if sys.platform.startswith("linux"):
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _worker_main(conn: Connection, parent: int) -> None:
+    """A worker process: run (target, payload) messages until the pipe closes."""
+    _die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the server, which then stops us
+    while True:
+        try:
+            message = conn.recv()
+        except EOFError:
+            return
+        target, payload = message
+        try:
+            result = _call(target, payload, lambda done, total: conn.send(("progress", done, total)))
+            conn.send(("done", result))
+        except Exception:
+            conn.send(("error", traceback.format_exc()[-ERROR_CHARS:]))
+
+
+class _WorkerProcess:
+    """One worker process and its pipe; replaced whenever it dies or is killed."""
+
+    def __init__(self, ctx: mp.context.BaseContext) -> None:
+        self._ctx = ctx
+        self.closed = False
+        self._start()
+
+    def _start(self) -> None:
+        ours, theirs = self._ctx.Pipe()
+        self.process = self._ctx.Process(target=_worker_main, args=(theirs, os.getpid()), daemon=True,
+                                         name="bsb-explorer-worker")
+        self.process.start()
+        theirs.close()
+        self.conn = ours
+
+    def _replace(self) -> int | None:
+        """Kill and replace the process (unless the executor is closing); returns its exit code."""
+        self.process.kill()
+        self.process.join()
+        code = self.process.exitcode
+        self.conn.close()
+        if not self.closed:
+            self._start()
+        return code
+
+    def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
+            started: Callable[[str], None]) -> dict:
+        started(f"pid {self.process.pid}")
+        deadline = time.monotonic() + timeout_s
+        try:
+            self.conn.send((target, payload))
+            while True:
+                if not self.conn.poll(max(0.0, deadline - time.monotonic())):
+                    self._replace()
+                    raise JobFailed(f"exceeded the wall-time limit of {timeout_s:g} s; its worker was killed")
+                kind, *body = self.conn.recv()
+                if kind == "progress":
+                    progress(*body)
+                elif kind == "done":
+                    return body[0]
+                else:
+                    raise JobFailed(body[0])  # the task raised; the worker itself is fine
+        except JobFailed:
+            raise
+        except (EOFError, OSError):
+            self.process.join(5)
+            code = self.process.exitcode
+            self._replace()
+            raise JobFailed(f"worker process died (exit code {code})") from None
+        except BaseException:
+            self._replace()  # it may still be sending for this job: never reuse its pipe
+            raise
+
+    def close(self) -> None:
+        """Kill the process: workers hold nothing worth a graceful exit, and a job they were running
+        goes back to the queue."""
+        self.closed = True
+        self.process.kill()
+        self.process.join()
+
+
+class LocalExecutor:
+    """`workers` local worker processes (default: one per core)."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.slots = workers if workers is not None else os.cpu_count() or 1
+        # spawn, not fork: the server has threads (and maybe CasADi state) that a fork would copy mid-use.
+        ctx = mp.get_context("spawn")
+        self._idle: queue.SimpleQueue[_WorkerProcess] = queue.SimpleQueue()
+        self._all = [_WorkerProcess(ctx) for _ in range(self.slots)]
+        for worker in self._all:
+            self._idle.put(worker)
+
+    def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
+            started: Callable[[str], None]) -> dict:
+        worker = self._idle.get()
+        try:
+            return worker.run(target, payload, timeout_s, progress, started)
+        finally:
+            self._idle.put(worker)
+
+    def pids(self) -> list[int]:
+        """The worker processes' ids."""
+        return [w.process.pid for w in self._all]
+
+    def close(self) -> None:
+        for worker in self._all:
+            worker.close()
+
+
+# -- Dask ---------------------------------------------------------------------------------------------
+
+_PROGRESS_TOPIC = "bsb-explorer-progress"
+# The solvers keep per-process state (one CasADi NLP object per discretisation) that two threads must
+# not use at once, which crashes the process; a Dask worker with several threads runs one task at a time.
+_SOLVING = threading.Lock()
+
+
+def _dask_task(target: str, payload: dict, token: str) -> dict:
+    """Runs on a Dask worker; progress goes back as events on the scheduler."""
+    from distributed import get_worker
+
+    worker = get_worker()
+    with _SOLVING:
+        return _call(target, payload, lambda done, total: worker.log_event(_PROGRESS_TOPIC, (token, done, total)))
+
+
+class DaskExecutor:
+    """Tasks on a Dask distributed cluster; one slot per worker (each runs one task at a time)."""
+
+    def __init__(self, scheduler: str) -> None:
+        from distributed import Client
+
+        self.client = Client(scheduler)
+        self.slots = max(1, len(self.client.nthreads()))
+        self._progress: dict[str, Progress] = {}
+        self.client.subscribe_topic(_PROGRESS_TOPIC, self._on_progress)
+
+    def _on_progress(self, event: tuple) -> None:
+        token, done, total = event[1]
+        if (report := self._progress.get(token)) is not None:
+            report(done, total)
+
+    def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
+            started: Callable[[str], None]) -> dict:
+        from distributed import KilledWorker
+
+        token = uuid.uuid4().hex
+        self._progress[token] = progress
+        started(f"dask {self.client.scheduler.address}")
+        future = self.client.submit(_dask_task, target, payload, token, key=f"bsb-job-{token}", pure=False)
+        try:
+            return future.result(timeout=timeout_s)
+        except TimeoutError:
+            # Dask cannot stop a running task; it is abandoned and its thread freed when it returns.
+            future.cancel()
+            raise JobFailed(f"exceeded the wall-time limit of {timeout_s:g} s") from None
+        except KilledWorker as e:
+            raise JobFailed(f"dask worker died: {e}") from None
+        except Exception:
+            raise JobFailed(traceback.format_exc()[-ERROR_CHARS:]) from None
+        finally:
+            self._progress.pop(token, None)
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def make_executor(workers: int | None = None, dask_scheduler: str | None = None) -> Executor | None:
+    """A Dask executor when a scheduler address is given, else `workers` local processes (default one
+    per core); None for workers=0, where jobs only queue (for a read-only server or tests)."""
+    if dask_scheduler:
+        return DaskExecutor(dask_scheduler)
+    return None if workers == 0 else LocalExecutor(workers)
+
+
+# -- the queue ----------------------------------------------------------------------------------------
+
+
+def _throttled(report: Progress, interval_s: float) -> Progress:
+    """`report` at most every `interval_s`, and always for the last step: each call is a write."""
+    last = -interval_s
+
+    def call(done: int, total: int) -> None:
+        nonlocal last
+        now = time.monotonic()
+        if now - last >= interval_s or done >= total:
+            last = now
+            report(done, total)
+
+    return call
+
+
+class JobQueue:
+    """Durable jobs of `store`: submitted at any time, run once `start` is given an executor."""
+
+    def __init__(self, store: Store, poll_s: float = 0.5) -> None:
+        self.store = store
+        self.executor: Executor | None = None
+        self.poll_s = poll_s  # how soon a job queued by another process is noticed
+        self._wake = threading.Event()
+        self._stopping = threading.Event()
+        self._threads: list[threading.Thread] = []
+
+    # -- submitting
+
+    def submit(self, kind: str, key: str, payload: dict, model: str | None = None, client: str | None = None,
+               max_queued: int | None = None, timeout_s: float | None = None) -> tuple[dict, bool]:
+        """Queue a job of `kind` unless one for `key` is live; returns (job, created)."""
+        job, created = self.store.submit_job(kind, key, payload, model, KINDS[kind].priority, client, timeout_s,
+                                             max_queued)
+        if created:
+            self._wake.set()
+        return job, created
+
+    def submit_solve(self, condition: Any, **options: Any) -> tuple[dict, bool]:
+        """Queue one solve of a validated condition."""
+        payload = {"model": condition.model, "condition": condition.key()}
+        return self.submit("solve", self.store.result_key(condition), payload, condition.model, **options)
+
+    def submit_sweep(self, model: str, fixed: dict, **options: Any) -> tuple[dict, bool]:
+        """Queue a sweep over the object mass of the condition `fixed` (all but the mass)."""
+        payload = {"model": model, "condition": self.store.curve_condition(model, fixed)}
+        return self.submit("sweep", self.store.curve_key(model, fixed), payload, model, **options)
+
+    # -- running
+
+    def start(self, executor: Executor | None) -> None:
+        """Re-queue what a previous process left running, then run jobs on `executor`, one dispatcher
+        thread per slot (None: jobs only queue here, for a read-only server or tests)."""
+        self.store.requeue_interrupted()
+        self.executor = executor
+        if executor is None:
+            return
+        for slot in range(executor.slots):
+            thread = threading.Thread(target=self._loop, name=f"bsb-dispatch-{slot}", daemon=True)
+            thread.start()
+            self._threads.append(thread)
+
+    def stop(self) -> None:
+        """Stop the executor; jobs it was running go back to the queue for the next start."""
+        self._stopping.set()
+        self._wake.set()
+        if self.executor is not None:
+            self.executor.close()
+        for thread in self._threads:
+            thread.join()
+        self._threads.clear()
+
+    def _loop(self) -> None:
+        label = f"{os.uname().nodename}:{os.getpid()}"
+        while not self._stopping.is_set():
+            try:
+                job = self.store.claim_job(label)
+                if job is not None:
+                    self._run(job)
+                    continue
+            except Exception:  # a database hiccup must not end the dispatcher; the job row says the rest
+                log.exception("dispatcher error")
+            self._wake.wait(self.poll_s)
+            self._wake.clear()
+
+    def _run(self, job: dict) -> None:
+        job_id = job["id"]
+        kind = KINDS.get(job["kind"])
+        if kind is None:
+            self.store.finish_job(job_id, "failed", f"unknown job kind {job['kind']!r}")
+            return
+        progress = _throttled(
+            lambda done, total: self.store.update_job(job_id, progress=min(done / max(total, 1), 1.0)), 0.25)
+        try:
+            value = self.executor.run(kind.target, job["payload"], job["timeout_s"] or kind.timeout_s, progress,
+                                      lambda worker: self.store.update_job(job_id, worker=worker))
+            if kind.save is not None:
+                kind.save(self.store, value)
+        except Exception as e:
+            if self._stopping.is_set():
+                self.store.release_job(job_id)  # stopped under it: not the job's fault
+            else:
+                error = str(e) if isinstance(e, JobFailed) else traceback.format_exc()[-ERROR_CHARS:]
+                self.store.finish_job(job_id, "failed", error)
+            return
+        self.store.finish_job(job_id, "done")
+
+    def wait(self, job_ids: list[int], timeout_s: float | None = None,
+             progress: Callable[[list[dict]], None] | None = None) -> list[dict]:
+        """Block until the jobs have ended (done, failed or cancelled) and return their rows in the order
+        of `job_ids`; `progress` sees the rows on every poll."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while True:
+            jobs = self.store.jobs(ids=job_ids)
+            ended = [j for j in jobs if j["state"] not in ACTIVE_STATES]
+            if progress is not None:
+                progress(jobs)
+            if len(ended) == len(jobs):
+                by_id = {j["id"]: j for j in jobs}
+                return [by_id[i] for i in job_ids]
+            if deadline is not None and time.monotonic() > deadline:
+                raise TimeoutError(f"{len(jobs) - len(ended)} jobs still live")
+            time.sleep(0.1)

@@ -1,0 +1,120 @@
+"""The page for real, in-process: the app and its 3D viewer under uvicorn on loopback, and headless
+Chromium to drive it. Shared by the browser tests, scripts/screenshots.py and benchmarks/page.py.
+
+Chromium is Debian's (/usr/bin/chromium), never a downloaded one; Playwright is a test dependency and
+imported only when a browser is asked for.
+"""
+
+from __future__ import annotations
+
+import socket
+import sqlite3
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import closing, contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import uvicorn
+
+from . import paths
+from .api.app import create_app
+from .viewer import Viewer
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+VIEWPORT = {"width": 1400, "height": 900}
+# Small stand-in for the shipped database: the paper's reference condition and one neighbour per axis.
+FALLBACK_SWEEPS = [(1.0, 1.0), (0.5, 1.0), (1.0, 2.0)]
+
+
+def free_port() -> int:
+    """A TCP port nobody listens on right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def working_db(target: Path) -> Path:
+    """A writable database at `target`: a copy of the shipped one (SQLite's backup API, so a database
+    still being built copies consistently), with any of FALLBACK_SWEEPS it lacks solved here (about
+    5 s a sweep), so the page always has the paper's reference curves to draw. The copy is finalized
+    like a shipped file: a build's queued jobs would otherwise run ahead of the caller's."""
+    shipped = paths.shipped_db()
+    if shipped.exists():
+        with closing(sqlite3.connect(shipped)) as src, closing(sqlite3.connect(target)) as dst:
+            src.backup(dst)
+    from .jobs import sweep_task
+    from .store import Store
+
+    store = Store(target)
+    try:
+        for torque_scale, bos_scale in FALLBACK_SWEEPS:
+            fixed = {"torque_scale": torque_scale, "bos_scale": bos_scale, "direction": "forward"}
+            if store.curve_summary("reduced", fixed) is None:
+                store.put_sweep(sweep_task({"model": "reduced", "condition": fixed}, lambda done, total: None))
+        store.finalize()
+    finally:
+        store.close()
+    return target
+
+
+@dataclass
+class LiveServer:
+    """A running app: its URL, the viewer it drives, and the uvicorn server (to stop it)."""
+
+    url: str
+    viewer: Viewer
+    server: uvicorn.Server = field(repr=False)
+
+
+@contextmanager
+def live_server(db: Path, workers: int = 1) -> Iterator[LiveServer]:
+    """Serve `db` with the real app, a job queue of `workers` processes and a viser viewer, each on a
+    free loopback port, for the duration of the block."""
+    viewer = Viewer(port=free_port())
+    port = free_port()
+    app = create_app(db, workers=workers, viewer=viewer)
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, name="uvicorn", daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 30
+    while not server.started:
+        if not thread.is_alive() or time.monotonic() > deadline:
+            viewer.close()
+            raise RuntimeError("the app did not start")
+        time.sleep(0.05)
+    try:
+        yield LiveServer(f"http://127.0.0.1:{port}", viewer, server)
+    finally:
+        server.should_exit = True
+        thread.join(timeout=15)
+        viewer.close()
+
+
+@contextmanager
+def chromium() -> Iterator[Any]:
+    """A headless Debian Chromium (a Playwright Browser)."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        try:
+            yield browser
+        finally:
+            browser.close()
+
+
+def open_page(browser: Any, url: str, timeout_ms: float = 30_000) -> tuple[Any, list[str]]:
+    """A 1400x900 page at `url`, returned once every panel is drawn (the page sets data-ready), with
+    the list that collects its console errors and uncaught exceptions from then on (iframes included)."""
+    page = browser.new_page(viewport=VIEWPORT)
+    errors: list[str] = []
+    page.on("console", lambda m: errors.append(f"console: {m.text}") if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(f"exception: {e}"))
+    page.goto(url)
+    page.wait_for_function("document.body.dataset.ready === '1'", timeout=timeout_ms)
+    return page, errors

@@ -1,0 +1,508 @@
+"""The 3D view: turns one stored BSB result into per-frame transforms and animates them in viser.
+
+Two layers. `animation_from_result` is a pure function from a result dict (docs/CONTRACTS.md) to an
+`Animation`: every drawn body with its world pose at every trajectory sample, plus contact-force
+arrows and the base of support. `Viewer` owns a `viser.ViserServer` on its own port and only plays an
+`Animation`: it adds one scene node per body and moves them from a background thread, looping by
+default, with play / pause / scrub controls in viser's GUI panel.
+
+Scene frame: the URDF's (x forward, y left, z up). The results live in the paper's sagittal plane
+(X forward, Y up), which maps to the scene's x-z plane through `plane_to_scene` (dynamics.plane's
+conversion); OP3 link poses come straight from forward kinematics of the URDF, already in that frame.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, replace
+from typing import Any, Literal
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+
+from .dynamics.plane import to_urdf
+from .models.reduced import ReducedMechanism, point_positions
+
+# Arrow length per newton: the weight of the heaviest reduced condition (about 50 N) stays near 0.2 m,
+# the height of the mechanism, so arrows read as forces without dwarfing the robot.
+FORCE_SCALE = 0.004
+# Sphere radius per cube root of kg, so a drawn mass's volume grows with the mass it stands for.
+MASS_RADIUS = 0.022
+
+Shape = Literal["box", "cylinder", "sphere"]
+RGB = tuple[int, int, int]
+
+COLORS: dict[str, RGB] = {
+    "link": (72, 84, 102),
+    "joint_mass": (52, 101, 164),
+    "object": (230, 145, 56),
+    "com": (214, 39, 40),
+    "cop": (44, 160, 44),
+    "force": (44, 160, 44),
+    "bos": (255, 205, 80),
+    "robot": (160, 170, 185),
+}
+
+
+@dataclass(frozen=True)
+class Body:
+    """One drawn primitive and its world pose at every frame (position (n, 3), wxyz quaternion (n, 4))."""
+
+    name: str
+    shape: Shape
+    size: tuple[float, ...]  # box: (dx, dy, dz); cylinder: (radius, length along local z); sphere: (radius,)
+    color: RGB
+    position: np.ndarray
+    wxyz: np.ndarray
+    visible: np.ndarray | None = None  # (n,) bools where the body comes and goes (a released object)
+
+    @property
+    def static(self) -> bool:
+        """True when the body never moves nor hides, so the player can leave its node alone."""
+        return bool(np.ptp(self.position, axis=0).max() < 1e-12 and np.ptp(self.wxyz, axis=0).max() < 1e-12
+                    and self.visible is None)
+
+
+@dataclass(frozen=True)
+class Animation:
+    """Everything the viewer draws for one result, sampled at the trajectory's times."""
+
+    title: str
+    t: np.ndarray
+    bodies: tuple[Body, ...]
+    arrows: np.ndarray  # (n_frames, n_contacts, 2, 3): start and end of each contact-force arrow
+    bos: np.ndarray  # (2, 3): heel and toe ends of the base of support on the ground
+
+    def camera(self) -> tuple[np.ndarray, np.ndarray]:
+        """A side view (position, look-at) framing every body over the whole motion."""
+        points = np.concatenate([b.position for b in self.bodies] + [self.bos])
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        centre = (lo + hi) / 2
+        size = float(max(hi[0] - lo[0], hi[2] - lo[2], 0.2))
+        # From the robot's right (-y), a little in front and above, far enough for a 50 degree view.
+        return centre + np.array([0.25, -1.7, 0.3]) * size, centre
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.t.size)
+
+    def body(self, name: str) -> Body:
+        """The body called `name` (KeyError if none)."""
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+
+# --- geometry helpers -----------------------------------------------------------------------------
+def plane_to_scene(xy: np.ndarray) -> np.ndarray:
+    """Sagittal-plane points (..., 2) as (X forward, Y up) -> scene points (..., 3), through
+    `dynamics.plane.to_urdf`, the project's one conversion between the two frames."""
+    xy = np.asarray(xy, dtype=float)
+    flat = [to_urdf(p) for p in xy.reshape(-1, 2)]
+    return np.asarray(flat, dtype=float).reshape(*xy.shape[:-1], 3)
+
+
+def _quat_z_to(direction: np.ndarray) -> np.ndarray:
+    """Quaternions (n, 4) of the shortest rotation taking the local z axis onto each direction (n, 3)."""
+    d = direction / np.maximum(np.linalg.norm(direction, axis=-1, keepdims=True), 1e-12)
+    z = np.array([0.0, 0.0, 1.0])
+    w = 1.0 + d @ z
+    xyz = np.cross(z, d)
+    q = np.concatenate([w[:, None], xyz], axis=-1)
+    # Pointing straight down has no unique shortest arc: any half turn about a horizontal axis does.
+    flipped = w < 1e-9
+    q[flipped] = [0.0, 1.0, 0.0, 0.0]
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def _segment(name: str, a: np.ndarray, b: np.ndarray, radius: float, color: RGB) -> Body:
+    """A cylinder drawn from points a (n, 3) to b (n, 3); its length is that of the first frame."""
+    length = float(np.linalg.norm(b[0] - a[0]))
+    return Body(name, "cylinder", (radius, length), color, (a + b) / 2, _quat_z_to(b - a))
+
+
+def _sphere(name: str, centre: np.ndarray, radius: float, color: RGB) -> Body:
+    return Body(name, "sphere", (radius,), color, centre, np.tile([1.0, 0.0, 0.0, 0.0], (len(centre), 1)))
+
+
+def _mass_radius(mass: float) -> float:
+    return MASS_RADIUS * float(np.cbrt(max(mass, 0.0)))
+
+
+# --- URDF forward kinematics ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Visual:
+    link: str
+    shape: Shape
+    size: tuple[float, ...]
+    origin: vtf.SE3
+    color: RGB | None
+
+
+@dataclass(frozen=True)
+class _Joint:
+    name: str
+    kind: str
+    parent: str
+    child: str
+    origin: vtf.SE3
+    axis: np.ndarray
+
+
+def _origin(el: ET.Element | None) -> vtf.SE3:
+    xyz = np.fromstring(el.get("xyz", "0 0 0"), sep=" ") if el is not None else np.zeros(3)
+    rpy = np.fromstring(el.get("rpy", "0 0 0"), sep=" ") if el is not None else np.zeros(3)
+    rot = vtf.SO3.from_rpy_radians(float(rpy[0]), float(rpy[1]), float(rpy[2]))
+    return vtf.SE3.from_rotation_and_translation(rot, xyz.astype(float))
+
+
+@dataclass(frozen=True)
+class UrdfTree:
+    """The kinematic tree and primitive visuals of a URDF (box, cylinder, sphere; meshes are skipped)."""
+
+    root: str
+    joints: tuple[_Joint, ...]  # parents before children
+    visuals: tuple[_Visual, ...]
+
+    @classmethod
+    def parse(cls, text: str) -> UrdfTree:
+        robot = ET.fromstring(text)
+        materials = {m.get("name"): m for m in robot.findall("material")}
+        visuals = []
+        for link in robot.findall("link"):
+            for vis in link.findall("visual"):
+                geom = vis.find("geometry")
+                prim = next(iter(geom)) if geom is not None and len(geom) else None
+                if prim is None or prim.tag not in ("box", "cylinder", "sphere"):
+                    continue
+                if prim.tag == "box":
+                    size = tuple(float(v) for v in prim.get("size", "0 0 0").split())
+                elif prim.tag == "cylinder":
+                    size = (float(prim.get("radius", 0)), float(prim.get("length", 0)))
+                else:
+                    size = (float(prim.get("radius", 0)),)
+                visuals.append(_Visual(link.get("name"), prim.tag, size, _origin(vis.find("origin")),
+                                       _material_color(vis.find("material"), materials)))
+        joints = []
+        for j in robot.findall("joint"):
+            axis = j.find("axis")
+            joints.append(_Joint(
+                j.get("name"), j.get("type"), j.find("parent").get("link"), j.find("child").get("link"),
+                _origin(j.find("origin")),
+                np.fromstring(axis.get("xyz"), sep=" ") if axis is not None else np.array([1.0, 0.0, 0.0]),
+            ))
+        children = {j.child for j in joints}
+        root = next(link.get("name") for link in robot.findall("link") if link.get("name") not in children)
+        by_parent: dict[str, list[_Joint]] = {}
+        for j in joints:
+            by_parent.setdefault(j.parent, []).append(j)
+        ordered, stack = [], [root]
+        while stack:  # parents before children, so a joint's parent pose exists when it is composed
+            for j in by_parent.get(stack.pop(), []):
+                ordered.append(j)
+                stack.append(j.child)
+        return cls(root, tuple(ordered), tuple(visuals))
+
+    def link_poses(self, joint_names: list[str], q: np.ndarray) -> dict[str, vtf.SE3]:
+        """World poses of every link for joint values q (n_frames, len(joint_names)), batched over frames.
+
+        Joints of the tree missing from joint_names stay at zero (a locked elbow, say).
+        """
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        column = {name: i for i, name in enumerate(joint_names)}
+        n = q.shape[0]
+        identity = vtf.SE3.from_rotation_and_translation(vtf.SO3.identity((n,)), np.zeros((n, 3)))
+        poses = {self.root: identity}
+        for j in self.joints:
+            value = q[:, column[j.name]] if j.name in column else np.zeros(n)
+            if j.kind in ("revolute", "continuous"):
+                motion = vtf.SE3.from_rotation_and_translation(vtf.SO3.exp(value[:, None] * j.axis), np.zeros((n, 3)))
+            elif j.kind == "prismatic":
+                motion = vtf.SE3.from_rotation_and_translation(vtf.SO3.identity((n,)), value[:, None] * j.axis)
+            else:
+                motion = identity
+            poses[j.child] = poses[j.parent] @ j.origin @ motion
+        return poses
+
+
+def _material_color(el: ET.Element | None, materials: dict[str, ET.Element]) -> RGB | None:
+    if el is None:
+        return None
+    color = el.find("color")
+    if color is None and el.get("name") in materials:
+        color = materials[el.get("name")].find("color")
+    if color is None:
+        return None
+    rgba = np.fromstring(color.get("rgba", "0.6 0.6 0.6 1"), sep=" ")
+    return tuple(int(round(255 * c)) for c in rgba[:3])
+
+
+# --- results -> animations ------------------------------------------------------------------------
+def _rows(values: list, n: int, width: int) -> np.ndarray:
+    """A per-sample table from a result (n rows of `width`), whatever nesting the JSON kept."""
+    return np.asarray(values, dtype=float).reshape(n, width)
+
+
+def _reduced_bodies(result: dict, traj: dict, n: int) -> tuple[list[Body], float]:
+    mech = ReducedMechanism()
+    cond = result["condition"]
+    q = _rows(traj["q"], n, 2)
+    p1, p2 = (plane_to_scene(np.stack([np.ravel(np.asarray(c, dtype=float)) for c in p], axis=-1))
+              for p in point_positions(mech, q.T))
+    base = np.zeros((n, 3))
+    half_bos = 0.5 * cond.get("bos_scale", 1.0) * mech.bos_ref
+    mass = float(cond.get("mass", 0.0))
+    bodies = [
+        Body("support", "box", (2 * half_bos, 0.04, 0.006), COLORS["link"], base + [0, 0, 0.003],
+             np.tile([1.0, 0, 0, 0], (n, 1))),
+        _segment("link1", base, p1, 0.006, COLORS["link"]),
+        _segment("link2", p1, p2, 0.005, COLORS["link"]),
+        _sphere("joint1", base, 0.009, COLORS["link"]),
+        _sphere("m1", p1, _mass_radius(mech.m1), COLORS["joint_mass"]),
+        _sphere("m2", p2, _mass_radius(mech.m2), COLORS["joint_mass"]),
+    ]
+    if mass > 0:
+        # The object sits on m2; it is drawn just above so both stay visible.
+        bodies.append(_sphere("object", p2 + [0, 0, _mass_radius(mech.m2) + _mass_radius(mass)],
+                              _mass_radius(mass), COLORS["object"]))
+    return bodies, half_bos
+
+
+def _urdf_bodies(result: dict, traj: dict, n: int, urdf: str) -> tuple[list[Body], list[np.ndarray], float, float]:
+    """OP3 bodies from the URDF's visuals; returns them, each contact's sole centre (n, 3), and the
+    BoS heel and toe X."""
+    from .models import op3  # imported here: only OP3 results need the OP3 model
+
+    tree = UrdfTree.parse(urdf)
+    names = list(traj["joint_names"])
+    poses = tree.link_poses(names, _rows(traj["q"], n, len(names)))
+    bodies = []
+    for i, vis in enumerate(tree.visuals):
+        pose = poses[vis.link] @ vis.origin
+        bodies.append(Body(f"{vis.link}/{i}", vis.shape, vis.size, vis.color or COLORS["robot"],
+                           pose.translation(), pose.rotation().wxyz))
+    mass = float(result["condition"].get("mass", 0.0))
+    if mass > 0:
+        # The paper splits the object between the hands; it is drawn once, between them, and only
+        # while held (a lift-and-release trajectory gives the object's mass at every sample).
+        centre = np.mean([poses[h].translation() for h in op3.HAND_FRAMES], axis=0)
+        held = np.asarray(traj["object_mass"], dtype=float) > 0 if "object_mass" in traj else None
+        bodies.append(replace(_sphere("object", centre, _mass_radius(mass), COLORS["object"]), visible=held))
+    sole_of = {link: op3.SOLE_FRAMES[side] for side, link in op3.FOOT_LINKS.items()}
+    soles = [poses[sole_of[c["frame"]]].translation() for c in traj.get("contacts", [])]
+    step = float(result["condition"].get("step_length", 0.0))
+    return bodies, soles, op3.SOLE_HEEL, step + op3.SOLE_TOE
+
+
+def _contact_markers(traj: dict, n: int, soles: list[np.ndarray]) -> tuple[list[Body], np.ndarray]:
+    """A CoP sphere per contact and the force arrows (n, n_contacts, 2, 3), drawn from the CoP.
+
+    A contact's cop is its X on the ground relative to `soles[k]`, the centre of its sole.
+    """
+    bodies, arrows = [], []
+    for k, contact in enumerate(traj.get("contacts", [])):
+        force = _rows(contact["force"], n, 2)
+        start = soles[k] * [1.0, 1.0, 0.0] + plane_to_scene(
+            np.stack([np.asarray(contact["cop"], dtype=float).reshape(n), np.zeros(n)], axis=-1))
+        bodies.append(_sphere(f"cop/{k}", start + [0, 0, 0.004], 0.008, COLORS["cop"]))
+        arrows.append(np.stack([start, start + FORCE_SCALE * plane_to_scene(force)], axis=1))
+    return bodies, (np.stack(arrows, axis=1) if arrows else np.zeros((n, 0, 2, 3)))
+
+
+def animation_from_result(result: dict, urdf: str | None = None) -> Animation:
+    """The animation of one stored BSB result (reduced or OP3) with its trajectory.
+
+    `urdf` is the OP3 description whose joints the trajectory names; required for OP3 and lifting
+    results (both are motions of the OP3).
+    """
+    traj = result.get("trajectory")
+    if not traj or not traj.get("t"):
+        raise ValueError("the result has no trajectory to animate")
+    t = np.asarray(traj["t"], dtype=float)
+    n = t.size
+    if result["model"] == "reduced":
+        bodies, half = _reduced_bodies(result, traj, n)
+        heel, toe = -half, half
+        soles = [np.zeros((n, 3))] * len(traj.get("contacts", []))  # the CoP is X from the support centre
+    elif result["model"] in ("op3", "lifting"):
+        if urdf is None:
+            raise ValueError("an OP3 result needs its URDF to be drawn")
+        bodies, soles, heel, toe = _urdf_bodies(result, traj, n, urdf)
+    else:
+        raise ValueError(f"no 3D view for model {result['model']!r}")
+    com = plane_to_scene(_rows(traj["com"], n, 2))
+    bodies.append(_sphere("com", com, 0.011, COLORS["com"]))
+    contact_bodies, arrows = _contact_markers(traj, n, soles)
+    bodies += contact_bodies
+    bos = plane_to_scene(np.array([[heel, 0.0], [toe, 0.0]]))
+    return Animation(_title(result), t, tuple(bodies), arrows, bos)
+
+
+_TITLE_UNITS = {"mass": "kg", "hip_height": "m", "step_length": "m", "com_x": "m", "torque_scale": "x tau_ref",
+                "bos_scale": "x BoS_ref"}
+
+
+def _title(result: dict) -> str:
+    cond = result["condition"]
+    parts = [f"{k.replace('_', ' ')} {v:g} {_TITLE_UNITS.get(k, '')}".strip() if isinstance(v, float | int) else str(v)
+             for k, v in cond.items() if k != "model" and v is not None]
+    v = result.get("velocity")
+    return f"{result['model']} · " + " · ".join(parts) + (f" · BSB {v:.3f} m/s" if v is not None else "")
+
+
+def frame_at(anim: Animation, elapsed: float, loop: bool = True) -> int:
+    """The frame index shown `elapsed` seconds after the start (wrapping when looping)."""
+    duration = float(anim.t[-1] - anim.t[0])
+    if duration <= 0:
+        return 0
+    s = elapsed % duration if loop else min(elapsed, duration)
+    return int(min(np.searchsorted(anim.t - anim.t[0], s, side="right") - 1, anim.n_frames - 1))
+
+
+# --- the viser server -----------------------------------------------------------------------------
+class Viewer:
+    """A viser server on its own port that draws and plays the selected result.
+
+    Thread-safe: `show` may be called from the API's threads while the player thread runs.
+    """
+
+    FPS = 30.0
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8081) -> None:
+        """Start the viser server on `host`:`port` and the player thread."""
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
+        # A small floating panel in the top-right corner leaves the embedded frame to the robot.
+        self.server.gui.main_panel.float(x=-6, y=6, width=230)
+        self.server.scene.set_up_direction("+z")
+        self.server.scene.add_grid("/ground", width=0.8, height=0.5, cell_size=0.05, section_size=0.25,
+                                   cell_color=(225, 228, 232), section_color=(190, 195, 202), plane="xy")
+        self._urdfs: dict[str, str] = {}  # OP3 masses option ("paper", "urdf") -> URDF text
+        # Re-entrant: setting a GUI value runs its callbacks at once, in the thread that holds the lock.
+        self._lock = threading.RLock()
+        self._anim: Animation | None = None
+        self._handles: dict[str, Any] = {}  # viser scene handles by body name
+        self._arrows: Any = None
+        self.selected: dict | None = None
+        self._clock = 0.0  # seconds into the animation
+        self._build_gui()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._play_loop, name="viser-player", daemon=True)
+        self._thread.start()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.server.get_host()}:{self.port}"
+
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        self._title = gui.add_markdown("*Select a BSB point on the page to see its motion.*")
+        self._playing = gui.add_checkbox("Playing", initial_value=True, hint="play / pause")
+        self._loop = gui.add_checkbox("Loop", initial_value=True)
+        self._speed = gui.add_slider("Speed", min=0.1, max=2.0, step=0.05, initial_value=0.5)
+        self._time = gui.add_slider("Time (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0)
+
+        @self._time.on_update
+        def _scrub(event: viser.GuiEvent) -> None:
+            # Only a user's drag moves the clock; the player's own updates come back with no client.
+            if event.client is not None:
+                with self._lock:
+                    self._clock = float(self._time.value)
+                    self._draw_frame_locked()
+
+        @self._playing.on_update
+        def _replay(event: viser.GuiEvent) -> None:
+            # Play pressed at the end of a motion that does not loop starts it again.
+            if event.client is not None and self._playing.value:
+                with self._lock:
+                    if self._anim is not None and self._clock >= float(self._anim.t[-1] - self._anim.t[0]):
+                        self._clock = 0.0
+
+    def _urdf(self, masses: str) -> str:
+        if masses not in self._urdfs:
+            from .models import op3
+
+            self._urdfs[masses] = op3.planar_urdf(masses)
+        return self._urdfs[masses]
+
+    def show(self, result: dict) -> Animation:
+        """Replace the scene by `result`'s motion and play it from the start."""
+        urdf = None if result["model"] == "reduced" else self._urdf(result["condition"].get("masses", "paper"))
+        anim = animation_from_result(result, urdf)
+        with self._lock, self.server.atomic():
+            for handle in self._handles.values():
+                handle.remove()
+            if self._arrows is not None:
+                self._arrows.remove()
+            self._handles = {b.name: self._add_body(b) for b in anim.bodies}
+            self._arrows = self.server.scene.add_arrows(
+                "/forces", anim.arrows[0] if anim.arrows.shape[1] else np.zeros((0, 2, 3)), COLORS["force"],
+                shaft_radius=0.003, head_radius=0.008, head_length=0.015)
+            # The BoS is drawn as a strip on the ground just in front of the feet, so they don't hide it.
+            self._handles["/bos"] = self.server.scene.add_line_segments(
+                "/bos", anim.bos[None] + [0.0, -0.035, 0.001], COLORS["bos"], thickness=0.008)
+            self._anim, self._clock = anim, 0.0
+            position, look_at = anim.camera()
+            self.server.initial_camera.position, self.server.initial_camera.look_at = position, look_at
+            for client in self.server.get_clients().values():
+                client.camera.position, client.camera.look_at = position, look_at
+            self.selected = {"model": result["model"], "condition": result["condition"]}
+            self._title.content = f"**{anim.title}**"
+            self._time.max = max(float(anim.t[-1] - anim.t[0]), 0.01)
+            self._draw_frame_locked()
+        return anim
+
+    def _add_body(self, body: Body) -> Any:
+        scene, name = self.server.scene, f"/motion/{body.name}"
+        pose = {"position": body.position[0], "wxyz": body.wxyz[0]}
+        if body.shape == "box":
+            return scene.add_box(name, color=body.color, dimensions=body.size, **pose)
+        if body.shape == "cylinder":
+            return scene.add_cylinder(name, radius=body.size[0], height=body.size[1], color=body.color, **pose)
+        return scene.add_icosphere(name, radius=body.size[0], color=body.color, subdivisions=2, **pose)
+
+    def _draw_frame_locked(self) -> None:
+        anim = self._anim
+        if anim is None:
+            return
+        i = frame_at(anim, self._clock, loop=self._loop.value)
+        with self.server.atomic():
+            for body in anim.bodies:
+                if not body.static:
+                    handle = self._handles[body.name]
+                    handle.position, handle.wxyz = body.position[i], body.wxyz[i]
+                    if body.visible is not None:
+                        handle.visible = bool(body.visible[i])
+            if anim.arrows.shape[1]:
+                self._arrows.points = anim.arrows[i]
+            self._time.value = round(float(anim.t[i] - anim.t[0]), 2)
+
+    def _play_loop(self) -> None:
+        last = time.perf_counter()
+        while not self._stop.wait(1.0 / self.FPS):
+            now = time.perf_counter()
+            with self._lock:
+                if self._anim is not None and self._playing.value:
+                    duration = float(self._anim.t[-1] - self._anim.t[0])
+                    self._clock += (now - last) * float(self._speed.value)
+                    if self._clock > duration:
+                        # Past the end: wrap when looping, otherwise hold the last frame and pause.
+                        self._clock = self._clock % duration if self._loop.value and duration > 0 else duration
+                        if not self._loop.value:
+                            self._playing.value = False
+                    self._draw_frame_locked()
+            last = now
+
+    def close(self) -> None:
+        """Stop the player thread and the viser server."""
+        self._stop.set()
+        self._thread.join(timeout=2)
+        self.server.stop()

@@ -1,0 +1,79 @@
+"""Test-only job kinds and a server launcher for the queue and API tests.
+
+The kinds are registered with `jobs.register_test_kind`, the test hook for jobs that sleep, crash
+or hang; the worker processes import this module by name ("queue_helpers"), which works because
+pytest puts tests/ on sys.path and spawned workers inherit it. Run as a script, it registers them
+and serves: `python tests/queue_helpers.py DB PORT WORKERS`.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+
+from bsb_explorer import jobs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def sleep(payload: dict, progress) -> dict:
+    """Sleep, reporting progress each tenth of the time."""
+    for i in range(10):
+        time.sleep(payload["seconds"] / 10)
+        progress(i + 1, 10)
+    return {}
+
+
+def crash(payload: dict, progress) -> dict:
+    """Die the way a segfaulting solver would: no exception, no cleanup."""
+    os._exit(3)
+
+
+def fail(payload: dict, progress) -> dict:
+    raise RuntimeError("this task always fails")
+
+
+def register() -> None:
+    for name in ("sleep", "crash", "fail"):
+        jobs.register_test_kind(name, f"queue_helpers:{name}", timeout_s=30.0)
+
+
+def start_server(db: Path, port: int, workers: int) -> subprocess.Popen:
+    """This module as a uvicorn server on 127.0.0.1:`port`, returned once /api/health answers."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.Popen([sys.executable, __file__, str(db), str(port), str(workers)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"server exited: {proc.stderr.read().decode()[-2000:]}")
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).status_code == 200:
+                return proc
+        except httpx.HTTPError:
+            time.sleep(0.2)
+    proc.kill()
+    raise RuntimeError("server did not start")
+
+
+def wait_for(predicate, timeout_s: float = 30.0, interval_s: float = 0.1):
+    """Poll `predicate` until it returns something truthy; returns that."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if value := predicate():
+            return value
+        time.sleep(interval_s)
+    raise TimeoutError("condition not met in time")
+
+
+if __name__ == "__main__":
+    from bsb_explorer.server import serve
+
+    register()
+    db, port, workers = sys.argv[1:4]
+    serve(host="127.0.0.1", port=int(port), viewer_port=None, db=db, workers=int(workers))

@@ -1,0 +1,195 @@
+"""The REST API in-process: read routes, caching headers, the solve routes, tokens, and bad input."""
+
+import warnings
+
+import pytest
+
+with warnings.catch_warnings():  # starlette's TestClient warns about its httpx dependency
+    warnings.simplefilter("ignore")
+    from fastapi.testclient import TestClient
+
+from bsb_explorer import engine
+from bsb_explorer.api.app import create_app
+from bsb_explorer.conditions import ReducedCondition
+
+CURVE = {"torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
+SUMMARY = {"transition_mass": 0.3, "analytic_transition_mass": 0.31, "critical_mass": 0.5,
+           "peak_velocity": 0.45, "max_feasible_mass": 1.0}
+
+
+@pytest.fixture(scope="module")
+def solved() -> list[dict]:
+    return [engine.solve(ReducedCondition(mass=m)) for m in (0.0, 0.5, 1.0)]
+
+
+def make_client(tmp_path, solved=(), **options) -> TestClient:
+    """An app over a fresh file with `solved` stored as one finished sweep; workers=0 so jobs only queue."""
+    app = create_app(tmp_path / "bsb.sqlite", workers=0, **options)
+    if solved:
+        app.state.store.put_sweep({"condition": {"model": "reduced", **CURVE}, "points": list(solved),
+                                   "summary": SUMMARY})
+    return TestClient(app)
+
+
+@pytest.fixture
+def client(tmp_path, solved):
+    with make_client(tmp_path, solved) as c:
+        yield c
+
+
+def jobs_written(client) -> int:
+    return sum(client.get("/api/health").json()["jobs"].values())
+
+
+def test_health_and_models(client):
+    health = client.get("/api/health").json()
+    assert health["status"] == "ok" and health["results"] == 3 and health["jobs"]["queued"] == 0
+    models = {m["name"]: m for m in client.get("/api/models").json()["models"]}
+    assert set(models) == {"reduced", "op3", "lifting"} and models["reduced"]["available"]
+    torque = models["reduced"]["parameters"]["torque_scale"]
+    assert (torque["min"], torque["max"], torque["default"], torque["step"]) == (0.1, 3.0, 1.0, 0.1)
+    assert torque["grid"][0] == 0.2 and torque["grid"][-1] == 2.0
+    assert models["reduced"]["parameters"]["direction"]["values"] == ["forward", "backward"]
+    assert models["reduced"]["parameters"]["mass"]["step"] == 0.05
+
+
+def test_curve_with_summary_and_etag(client):
+    r = client.get("/api/bsb/curve", params=CURVE)
+    assert r.status_code == 200
+    body = r.json()
+    assert body["stored"] and body["summary"] == SUMMARY
+    assert [p["mass"] for p in body["points"]] == [0.0, 0.5, 1.0]
+    assert set(body["points"][0]) >= {"mass", "velocity", "success", "status", "active", "momentum_rates"}
+    again = client.get("/api/bsb/curve", params=CURVE, headers={"If-None-Match": r.headers["etag"]})
+    assert again.status_code == 304 and again.headers["etag"] == r.headers["etag"]
+
+
+def test_unknown_things_are_404_with_a_hint(client):
+    r = client.get("/api/bsb/curve", params={**CURVE, "torque_scale": 2.5})
+    assert r.status_code == 404 and r.json()["hint"] == "POST /api/solves"
+    assert client.get("/api/bsb/point", params={**CURVE, "mass": 0.25}).status_code == 404
+    assert client.get("/api/solves/12345").status_code == 404
+    for path in ("/api/op3/height-curve", "/api/op3/mass-curve", "/api/op3/basin", "/api/op3/point", "/api/lifting"):
+        assert client.get(path).status_code == 404, path
+
+
+def test_point_has_the_full_result(client, solved):
+    body = client.get("/api/bsb/point", params={**CURVE, "mass": 0.5}).json()
+    assert body["velocity"] == solved[1]["velocity"]
+    assert len(body["trajectory"]["t"]) == len(solved[1]["trajectory"]["t"])
+
+
+def test_summary_and_export(client):
+    rows = client.get("/api/summary").json()["rows"]
+    assert rows == [{"model": "reduced", **CURVE, **SUMMARY}]
+    csv = client.get("/api/export", params={"format": "csv", **CURVE})
+    assert csv.headers["content-type"].startswith("text/csv")
+    lines = csv.text.strip().splitlines()
+    assert len(lines) == 4 and "active.cop" in lines[0]
+    as_json = client.get("/api/export", params={"format": "json", "mass": 1.0}).json()
+    assert [r["mass"] for r in as_json["rows"]] == [1.0]
+
+
+def test_submit_dedupe_and_stored_answer(client):
+    body = {"model": "reduced", "condition": {**CURVE, "mass": 0.25}}
+    first = client.post("/api/solves", json=body)
+    second = client.post("/api/solves", json=body)
+    assert first.status_code == second.status_code == 202
+    assert first.json()["id"] == second.json()["id"] and first.json()["state"] == "queued"
+    job = client.get(f"/api/solves/{first.json()['id']}").json()
+    assert job["condition"]["mass"] == 0.25 and job["sweep"] is False and job["result"] is None
+    assert [j["id"] for j in client.get("/api/solves").json()["jobs"]] == [first.json()["id"]]
+
+    stored = client.post("/api/solves", json={"model": "reduced", "condition": {**CURVE, "mass": 0.5}})
+    assert stored.status_code == 200 and stored.json()["id"] is None and stored.json()["result"]["velocity"]
+    swept = client.post("/api/solves", json={"model": "reduced", "sweep": True, "condition": CURVE})
+    assert swept.status_code == 200 and swept.json()["result"]["summary"] == SUMMARY
+    sweep = client.post("/api/solves", json={"model": "reduced", "sweep": True, "condition": {**CURVE, "bos_scale": 2}})
+    assert sweep.status_code == 202 and sweep.json()["sweep"] is True
+
+
+def test_cancel_a_queued_job(client):
+    job = client.post("/api/solves", json={"model": "reduced", "condition": {"mass": 2.0}}).json()
+    cancelled = client.delete(f"/api/solves/{job['id']}")
+    assert cancelled.status_code == 200 and cancelled.json()["state"] == "cancelled"
+    assert client.delete(f"/api/solves/{job['id']}").status_code == 200
+    running = client.post("/api/solves", json={"model": "reduced", "condition": {"mass": 2.5}}).json()
+    client.app.state.store.claim_job("test")
+    assert client.delete(f"/api/solves/{running['id']}").status_code == 409
+    assert client.delete("/api/solves/999").status_code == 404
+
+
+def test_per_client_cap_on_queued_jobs(tmp_path):
+    with make_client(tmp_path, max_queued_per_client=2) as c:
+        codes = [c.post("/api/solves", json={"model": "reduced", "condition": {"mass": m}}).status_code
+                 for m in (0.1, 0.2, 0.3)]
+        assert codes == [202, 202, 429]
+        assert c.post("/api/solves", json={"model": "reduced", "condition": {"mass": 0.1}}).status_code == 202
+
+
+def test_writes_need_the_token_when_one_is_set(tmp_path):
+    with make_client(tmp_path, token="s3cret") as c:
+        body = {"model": "reduced", "condition": {"mass": 0.1}}
+        assert c.post("/api/solves", json=body).status_code == 401
+        assert c.post("/api/solves", json=body, headers={"Authorization": "Bearer wrong"}).status_code == 401
+        assert c.delete("/api/solves/1").status_code == 401
+        ok = c.post("/api/solves", json=body, headers={"Authorization": "Bearer s3cret"})
+        assert ok.status_code == 202
+        assert c.get(f"/api/solves/{ok.json()['id']}").status_code == 200  # reads stay open
+
+
+@pytest.mark.parametrize("params, field", [
+    ({"torque_scale": "nan"}, "torque_scale"),
+    ({"torque_scale": "inf"}, "torque_scale"),
+    ({"bos_scale": "-1"}, "bos_scale"),
+    ({"bos_scale": "3.5"}, "bos_scale"),
+    ({"direction": "up"}, "direction"),
+    ({"model": "humanoid"}, "model"),
+    ({"colour": "red"}, "colour"),
+])
+def test_bad_curve_queries_are_422_naming_the_field(client, params, field):
+    r = client.get("/api/bsb/curve", params=params)
+    assert r.status_code == 422
+    assert field in [e["loc"][-1] for e in r.json()["detail"]]
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"model": "reduced", "condition": {"mass": -0.1}}, "mass"),
+    ({"model": "reduced", "condition": {"mass": 11}}, "mass"),
+    ({"model": "reduced", "condition": {"mass": "NaN"}}, "mass"),
+    ({"model": "reduced", "condition": {"mass": 1, "colour": "red"}}, "colour"),
+    ({"model": "reduced", "sweep": True, "condition": {"mass": 1}}, "mass"),
+    ({"model": "reduced", "condition": {"mass": 1}, "priority": 0}, "priority"),
+    ({"model": "op3", "condition": {"hip_height": 0.5}}, "hip_height"),
+    ({"model": "lifting", "condition": {"task": "throw"}}, "task"),
+])
+def test_bad_bodies_are_422_naming_the_field_and_write_nothing(client, body, field):
+    r = client.post("/api/solves", json=body)
+    assert r.status_code == 422
+    assert field in [e["loc"][-1] for e in r.json()["detail"]]
+    assert jobs_written(client) == 0
+
+
+@pytest.mark.parametrize("text, field", [
+    ('{"model": "reduced", "condition": {"torque_scale": 1e400}}', "torque_scale"),
+    ('{"model": "reduced", "condition": {"mass": NaN}}', "mass"),
+    ('{"model": "reduced", "condition": {"mass": -Infinity}}', "mass"),
+    ('{"model": "reduced", "condition": {"mass": [-18446744073709546496]}}', "mass"),
+])
+def test_non_finite_json_numbers_are_422(client, text, field):
+    r = client.post("/api/solves", content=text, headers={"Content-Type": "application/json"})
+    assert r.status_code == 422 and field in r.text
+    assert jobs_written(client) == 0
+
+
+@pytest.mark.parametrize("body", [{"condition": {"mass": 1}}, {"model": "humanoid", "condition": {}}, [], "x"])
+def test_a_missing_or_unknown_model_is_422_naming_model(client, body):
+    r = client.post("/api/solves", json=body)
+    assert r.status_code == 422 and "model" in r.text
+    assert jobs_written(client) == 0
+
+
+def test_page_and_plotly_are_served(client):
+    js = client.get("/static/plotly.min.js")
+    assert js.status_code == 200 and "javascript" in js.headers["content-type"] and len(js.content) > 1e6
+    assert client.get("/openapi.json").status_code == 200

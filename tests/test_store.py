@@ -1,0 +1,166 @@
+"""The results store: schema, round trips, keys that never mix settings, the response cache, jobs."""
+
+import sqlite3
+import time
+
+import numpy as np
+import pytest
+
+from bsb_explorer import engine
+from bsb_explorer.conditions import ReducedCondition
+from bsb_explorer.store import SCHEMA_VERSION, SYNC_S, QueueFull, Store, condition_columns
+
+CURVE = {"model": "reduced", "torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
+
+
+@pytest.fixture(scope="module")
+def solved() -> list[dict]:
+    """Three real solves along one curve (milliseconds each once the NLP is built)."""
+    return [engine.solve(ReducedCondition(mass=m)) for m in (0.0, 0.5, 1.0)]
+
+
+@pytest.fixture
+def store(tmp_path) -> Store:
+    s = Store(tmp_path / "bsb.sqlite")
+    yield s
+    s.close()
+
+
+def test_new_file_is_wal_with_current_schema_and_a_column_per_parameter(store):
+    assert store.db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    assert store.db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    assert set(condition_columns()) <= set(store.db["results"].columns_dict)
+    assert {"torque_scale", "hip_height", "step_length", "task", "constraint"} <= set(condition_columns())
+
+
+def test_reopening_keeps_data_and_a_newer_schema_is_refused(tmp_path, solved):
+    path = tmp_path / "bsb.sqlite"
+    Store(path).put_results(solved)
+    assert Store(path).counts()["results"] == {"reduced": 3}
+    sqlite3.connect(path).execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
+    with pytest.raises(RuntimeError, match="newer"):
+        Store(path)
+
+
+def test_result_round_trip_keeps_outcome_exactly_and_trajectory_to_storage_precision(store, solved):
+    original = solved[1]
+    store.put_results([original])
+    back = store.get_result(ReducedCondition(mass=0.5))
+    assert set(back) == set(original)
+    for key in ("model", "condition", "settings_hash", "velocity", "success", "status", "iterations",
+                "solve_time_s", "active", "momentum_rates"):
+        assert back[key] == original[key], key
+    np.testing.assert_allclose(back["trajectory"]["q"], original["trajectory"]["q"], rtol=1e-3, atol=1e-12)
+    assert back["trajectory"]["joint_names"] == original["trajectory"]["joint_names"]
+
+
+def test_results_of_other_settings_are_refused_and_never_read(store, solved):
+    stale = {**solved[0], "settings_hash": "0000000000000000"}
+    with pytest.raises(ValueError, match="settings"):
+        store.put_results([stale])
+    assert store.counts()["results"] == {}
+    store.put_results(solved)
+    store._settings["reduced"] = ({"other": True}, "ffffffffffffffff")  # as if the solver changed
+    assert store.get_result(ReducedCondition(mass=0.5)) is None
+    assert store.curve("reduced", CURVE) is None
+
+
+def test_curve_points_sorted_by_mass_and_stored_only_once_swept(store, solved):
+    store.put_results(solved[::-1])
+    curve = store.curve("reduced", CURVE)
+    assert [p["mass"] for p in curve["points"]] == [0.0, 0.5, 1.0]
+    assert curve["stored"] is False and curve["summary"] is None
+    summary = {"critical_mass": 0.5, "transition_mass": 0.2}
+    store.put_sweep({"condition": CURVE, "points": solved, "summary": summary})
+    assert store.curve("reduced", CURVE)["stored"] is True
+    assert store.summary() == [{**CURVE, **summary}]
+
+
+def test_float_noise_in_a_condition_finds_the_same_row(store, solved):
+    store.put_results(solved)
+    assert store.get_result(ReducedCondition(torque_scale=0.1 + 0.9, mass=0.1 * 5)) is not None
+    assert len(store.curve("reduced", {**CURVE, "torque_scale": 0.3 + 0.7})["points"]) == 3
+
+
+def test_cache_drops_only_what_a_write_touches(store, solved):
+    def cached(fixed):
+        return store.cached_json(("curve", *sorted(fixed.items())), fixed, lambda: store.curve("reduced", fixed))
+
+    other = {**CURVE, "bos_scale": 2.0}
+    store.put_results(solved[:1])
+    first, unrelated = cached(CURVE), cached(other)
+    assert cached(CURVE) is first and unrelated.body is None
+    store.put_results(solved[1:2])
+    assert cached(CURVE) is not first and b'"mass":0.5' in cached(CURVE).body
+    assert cached(other) is unrelated
+
+
+def test_a_write_by_another_process_clears_the_cache(tmp_path, solved):
+    path = tmp_path / "bsb.sqlite"
+    reader, writer = Store(path), Store(path)
+
+    def cached():
+        return reader.cached_json(("curve",), CURVE, lambda: reader.curve("reduced", CURVE))
+
+    assert cached().body is None
+    writer.put_results(solved)
+    time.sleep(SYNC_S)  # the reader looks for foreign writes this often
+    assert cached().body is not None
+
+
+def test_jobs_dedupe_by_key_cap_per_client_and_requeue(store):
+    job, created = store.submit_job("solve", "k1", {"x": 1}, client="a", max_queued=2)
+    again, created_again = store.submit_job("solve", "k1", {"x": 1}, client="a", max_queued=2)
+    assert created and not created_again and again["id"] == job["id"]
+    store.submit_job("solve", "k2", {}, client="a", max_queued=2)
+    with pytest.raises(QueueFull):
+        store.submit_job("solve", "k3", {}, client="a", max_queued=2)
+    store.submit_job("solve", "k3", {}, client="b", max_queued=2)
+    with pytest.raises(sqlite3.IntegrityError):  # the database itself forbids two live jobs per key
+        store.db.execute("INSERT INTO jobs (key, kind, payload, state) VALUES ('k1', 'solve', '{}', 'queued')")
+
+    claimed = store.claim_job("test")
+    assert claimed["id"] == job["id"] and claimed["state"] == "running"
+    assert store.requeue_interrupted(max_attempts=2) == 1
+    assert store.job(job["id"])["state"] == "queued"
+    store.claim_job("test")
+    store.requeue_interrupted(max_attempts=2)
+    assert store.job(job["id"])["state"] == "failed"
+    assert "interrupted" in store.job(job["id"])["error"]
+    assert store.submit_job("solve", "k1", {})[1]  # a failed key may be asked again
+
+
+def test_cancel_only_queued_jobs(store):
+    job, _ = store.submit_job("solve", "k", {})
+    assert store.cancel_job(job["id"])["state"] == "cancelled"
+    running, _ = store.submit_job("solve", "r", {})
+    store.claim_job("test")
+    assert store.cancel_job(running["id"])["state"] == "running"
+    assert store.cancel_job(999) is None
+
+
+def test_shipping_and_merging_into_a_user_copy(tmp_path, solved):
+    shipped = Store(tmp_path / "shipped.sqlite")
+    shipped.put_results(solved)
+    shipped.submit_job("solve", "k", {})
+    shipped.finalize()
+    assert shipped.db.execute("PRAGMA journal_mode").fetchone()[0] == "delete"
+    assert shipped.counts()["jobs"]["queued"] == 0
+    shipped.close()
+
+    readonly = Store(tmp_path / "shipped.sqlite", readonly=True)
+    assert readonly.get_result(ReducedCondition(mass=1.0)) is not None
+    user = Store(tmp_path / "user.sqlite")
+    user.put_results(solved[:1])
+    assert user.merge_from(tmp_path / "shipped.sqlite") == 2
+    assert user.counts()["results"] == {"reduced": 3}
+    assert user.integrity() == "ok"
+
+
+def test_export_rows_flatten_active_flags_and_momentum(store, solved):
+    store.put_results(solved)
+    rows = store.export_rows("reduced", {"mass": 0.5})
+    assert len(rows) == 1
+    assert rows[0]["active.cop"] == solved[1]["active"]["cop"]
+    assert rows[0]["momentum_rates.Hdot"] == solved[1]["momentum_rates"]["Hdot"]
+    assert "trajectory" not in rows[0]
