@@ -48,13 +48,17 @@ def solve_task(payload: dict, progress: Progress) -> dict:
 
 
 def sweep_task(payload: dict, progress: Progress) -> dict:
-    """A sweep over the object mass of one condition (`sweeps.sweep_reduced`)."""
+    """A sweep over the object mass of one condition (`sweeps.sweep_reduced`, `sweeps_op3.chain_sweep`)."""
     from . import sweeps
     from .precompute import MASS_STEP
 
+    c = payload["condition"]
+    if payload["model"] == "op3":
+        from .sweeps_op3 import chain_sweep
+
+        return chain_sweep(c, progress)
     if payload["model"] != "reduced":
         raise ValueError(f"no sweep for model {payload['model']!r}")
-    c = payload["condition"]
     return sweeps.sweep_reduced(c["torque_scale"], c["bos_scale"], c["direction"], MASS_STEP, progress)
 
 

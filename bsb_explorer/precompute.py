@@ -22,7 +22,9 @@ import orjson
 
 from . import paths
 from .jobs import JobQueue, make_executor
+from .models.op3_pose import HIP_HEIGHTS
 from .store import ACTIVE_STATES, SCHEMA_VERSION, Store
+from .sweeps_op3 import BASIN_MASSES, STEP_LENGTHS, stored_sweep
 
 MASS_STEP = 0.05  # kg; the mass grid of every sweep
 
@@ -45,12 +47,18 @@ class Suite:
         return [dict(zip(names, values)) for values in itertools.product(*self.grid.values())]
 
 
-# The OP3 and lifting suites join here when their solvers land.
+# The op3 suite is one sweep per hip height (paper Fig. 6-8); its basins (Fig. 9) follow the sweeps.
 SUITES: dict[str, Suite] = {
     "reduced": Suite("reduced", {
         "torque_scale": steps(0.2, 2.0, 0.1),
         "bos_scale": steps(0.5, 2.0, 0.25),
         "direction": ["forward", "backward"],
+    }),
+    "op3": Suite("op3", {
+        "hip_height": [round(h, 9) for h in HIP_HEIGHTS],
+        "step_length": [round(sl, 9) for sl in STEP_LENGTHS],
+        "direction": ["forward"],
+        "masses": ["paper"],
     }),
 }
 SUITE_NAMES = ("reduced", "op3", "lifting", "all")
@@ -110,6 +118,9 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
         queue.stop()
         if bar is not None:
             bar.close()
+    if any(s.model == "op3" for s in chosen):
+        for mass in BASIN_MASSES:  # resumable: stored points are skipped
+            stored_sweep("basin", mass, db=db, workers=workers or 2, progress=progress)
     failed = [{"condition": j["payload"]["condition"], "error": j["error"]} for j in jobs if j["state"] != "done"]
     manifest = _manifest(store, chosen, len(grid), failed, time.time() - started)
     store.set_meta("build_id", manifest["build_id"])

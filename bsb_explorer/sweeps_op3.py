@@ -18,7 +18,8 @@ from tqdm import tqdm
 
 from bsb_explorer.conditions import Op3Condition, stable_hash
 from bsb_explorer.models import op3, op3_pose
-from bsb_explorer.problems.op3_bsb import solve_op3
+from bsb_explorer.engine import stamp
+from bsb_explorer.problems.op3_bsb import settings, solve_op3
 
 MASS_GRID = tuple(round(0.1 * i, 1) for i in range(16))
 """Object masses of Fig. 6: 0 to 1.5 kg in steps of 0.1 kg."""
@@ -33,16 +34,18 @@ def condition_key(condition: Op3Condition) -> str:
     return stable_hash(condition.key())
 
 
-def _solve_chain(chain: Sequence[Op3Condition]) -> list[dict]:
+def _solve_chain(chain: Sequence[Op3Condition], progress: Callable[[int, int], None] | None = None) -> list[dict]:
     results, warm = [], None
-    for condition in chain:
+    for i, condition in enumerate(chain):
+        if progress is not None:
+            progress(i, len(chain))
         result = solve_op3(condition, warm)
         if not result["success"] and warm is not None:  # a continuation step can fall off: retry cold
             cold = solve_op3(condition)
             result = cold if cold["success"] else result
         if result["success"]:
             warm = result
-        results.append(result)
+        results.append(stamp(result, condition, settings()))
     return results
 
 
@@ -173,3 +176,22 @@ def stored_sweep(kind: str, value: float, direction: str = "forward", masses: st
         return sweep_height(value, direction, masses, on_result=on_result, skip=skip, workers=workers,
                             progress=progress)
     return sweep_basin(value, masses, on_result=on_result, skip=skip, workers=workers, progress=progress)
+
+
+def chain_summary(points: Sequence[dict]) -> dict:
+    """Summary of one hip height's curve over the mass (critical, transition and largest feasible mass)."""
+    good = sorted((p for p in points if p["success"]), key=lambda p: p["condition"]["mass"])
+    curve = [{"mass": p["condition"]["mass"], "velocity": p["velocity"]} for p in good]
+    best = max(curve, key=lambda c: abs(c["velocity"]), default=None)
+    saturated = [p["condition"]["mass"] for p in good if p["active"]["torque_t0"]]
+    return {"critical_mass": critical_mass(curve), "peak_velocity": None if best is None else best["velocity"],
+            "transition_mass": saturated[0] if saturated else None,
+            "max_feasible_mass": good[-1]["condition"]["mass"] if good else None,
+            "com_y": good[0].get("com_y") if good else None}
+
+
+def chain_sweep(fixed: dict, progress: Callable[[int, int], None] | None = None) -> dict:
+    """One hip height along the Fig. 6 mass grid, by continuation: a queue job of the op3 suite."""
+    fields = {k: v for k, v in fixed.items() if k not in ("model", "mass")}
+    points = _solve_chain([Op3Condition(**fields, mass=m) for m in MASS_GRID], progress)
+    return {"condition": {"model": "op3", **fields}, "points": points, "summary": chain_summary(points)}

@@ -41,3 +41,17 @@ def test_mass_curve_reads_each_mass_fit_at_the_sample_height():
     curve = sweeps_op3.mass_curve(points, com_y=0.22)
     assert [c["mass"] for c in curve] == [0.0, 0.5]
     assert [c["velocity"] for c in curve] == pytest.approx([0.22, 0.72], abs=1e-9)
+
+
+def test_chain_summary_reads_critical_transition_and_largest_feasible_mass():
+    def point(m, v, saturated, ok=True):
+        return {"condition": {"mass": m}, "success": ok, "velocity": v if ok else None, "com_y": 0.25,
+                "active": {"torque_t0": saturated}}
+
+    points = [point(m, 0.5 - (m - 0.62) ** 2, m >= 0.9) for m in np.round(np.arange(0, 1.21, 0.1), 1)]
+    points.append(point(1.3, None, True, ok=False))
+    summary = sweeps_op3.chain_summary(points)
+    assert summary["critical_mass"] == pytest.approx(0.62, abs=1e-9)
+    assert summary["transition_mass"] == 0.9
+    assert summary["max_feasible_mass"] == 1.2
+    assert summary["peak_velocity"] == pytest.approx(0.5 - 0.02**2)
