@@ -145,6 +145,23 @@ def _format_summary(rows: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
+def cmd_lift(args: argparse.Namespace) -> None:
+    from . import engine
+    from .conditions import LiftingCondition
+
+    condition = _condition(LiftingCondition, {"task": args.task, "mass": args.mass, "constraint": args.constraint},
+                           {"task": "task", "mass": "--mass", "constraint": "--constraint"})
+    result = engine.solve(condition)
+
+    def text() -> str:
+        state = result.get("standing_state") or {}
+        phases = ", ".join(f"{p['name']}: {p['status']}" for p in result.get("phases", []))
+        return (f"lift {condition.task} ({condition.constraint}, {condition.mass} kg): feasible={result.get('feasible')} "
+                f"cost={result.get('cost')} standing inside BSB={state.get('inside_bsb')}  [{phases}]")
+
+    _emit(result, args.json, text)
+
+
 def cmd_model(args: argparse.Namespace) -> None:
     from .models.op3 import planar_urdf
 
@@ -236,6 +253,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mass-step", type=float, default=0.05)
     p.add_argument("--n-ctrl", type=int, default=10, help="B-spline control points per joint")
     p.add_argument("--samples", type=int, default=4, help="constraint samples per knot interval")
+    p = command("lift", cmd_lift, "Lift-and-hold or lift-and-release trajectory optimisation (paper Sec. 6, 8).")
+    p.add_argument("task", choices=["hold", "release"])
+    p.add_argument("--mass", type=float, default=0.6, help="object mass, kg")
+    p.add_argument("--constraint", choices=["bsb", "cop-margin"], default="bsb", help="threshold at T1")
     p = command("model", cmd_model, "Print a model description.")
     p.add_argument("format", choices=["urdf"])
     p.add_argument("name", choices=["op3"])

@@ -22,6 +22,7 @@ import orjson
 
 from . import paths
 from .jobs import JobQueue, make_executor
+from .conditions import LiftingCondition
 from .models.op3_pose import HIP_HEIGHTS
 from .store import ACTIVE_STATES, SCHEMA_VERSION, Store
 from .sweeps_op3 import BASIN_MASSES, STEP_LENGTHS, stored_sweep
@@ -62,6 +63,8 @@ SUITES: dict[str, Suite] = {
     }),
 }
 SUITE_NAMES = ("reduced", "op3", "lifting", "all")
+LIFTING = [LiftingCondition(task="hold", constraint="bsb"), LiftingCondition(task="hold", constraint="cop-margin"),
+           LiftingCondition(task="release", constraint="bsb")]
 
 
 def _git(*args: str) -> str | None:
@@ -90,9 +93,7 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     cluster, then write MANIFEST.json beside it; returns the manifest."""
     if suite not in SUITE_NAMES:
         raise ValueError(f"unknown suite {suite!r}; choose one of {', '.join(SUITE_NAMES)}")
-    if suite != "all" and suite not in SUITES:
-        raise ValueError(f"the {suite} suite is not available yet; available: {', '.join(SUITES)}")
-    chosen = list(SUITES.values()) if suite == "all" else [SUITES[suite]]
+    chosen = list(SUITES.values()) if suite == "all" else [SUITES[suite]] if suite in SUITES else []
     db = Path(db) if db is not None else paths.shipped_db()
     started = time.time()
     store = Store(db)
@@ -121,8 +122,17 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     if any(s.model == "op3" for s in chosen):
         for mass in BASIN_MASSES:  # resumable: stored points are skipped
             stored_sweep("basin", mass, db=db, workers=workers or 2, progress=progress)
+    if suite in ("lifting", "all"):
+        # Three trajectory optimisations (paper Sec. 8), solved here: each needs its basin's BSB points,
+        # minutes of OP3 solves the first time, longer than a queued job may run.
+        from . import engine
+
+        for condition in LIFTING:
+            if store.get_result(condition) is None:
+                store.put_results([engine.solve(condition)])
     failed = [{"condition": j["payload"]["condition"], "error": j["error"]} for j in jobs if j["state"] != "done"]
-    manifest = _manifest(store, chosen, len(grid), failed, time.time() - started)
+    models = [s.model for s in chosen] + (["lifting"] if suite in ("lifting", "all") else [])
+    manifest = _manifest(store, chosen, models, len(grid), failed, time.time() - started)
     store.set_meta("build_id", manifest["build_id"])
     store.finalize()
     manifest["size_bytes"] = db.stat().st_size
@@ -131,7 +141,8 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     return manifest
 
 
-def _manifest(store: Store, suites: list[Suite], sweeps: int, failed: list[dict], seconds: float) -> dict:
+def _manifest(store: Store, suites: list[Suite], models: list[str], sweeps: int, failed: list[dict],
+              seconds: float) -> dict:
     """What was built, from which commit, with which solver settings."""
     counts = store.counts()
     return {
@@ -142,9 +153,10 @@ def _manifest(store: Store, suites: list[Suite], sweeps: int, failed: list[dict]
         "git_dirty": bool(_git("status", "--porcelain")),
         "schema_version": SCHEMA_VERSION,
         "suites": {s.model: {"grid": s.grid, "mass_step": MASS_STEP} for s in suites},
+        "lifting": [c.key() for c in LIFTING],
         "counts": {"sweeps": sweeps, "failed_sweeps": len(failed), "results": counts["results"],
                    "curves": counts["curves"]},
         "failed": failed,
-        "solver_settings": {s.model: store.settings(s.model)[0] for s in suites},
-        "settings_hash": {s.model: store.settings(s.model)[1] for s in suites},
+        "solver_settings": {m: store.settings(m)[0] for m in models},
+        "settings_hash": {m: store.settings(m)[1] for m in models},
     }

@@ -34,7 +34,8 @@ def condition_key(condition: Op3Condition) -> str:
     return stable_hash(condition.key())
 
 
-def _solve_chain(chain: Sequence[Op3Condition], progress: Callable[[int, int], None] | None = None) -> list[dict]:
+def solve_chain(chain: Sequence[Op3Condition], progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Solve `chain` in order, each point warm-started from the last success (cold where that fails)."""
     results, warm = [], None
     for i, condition in enumerate(chain):
         if progress is not None:
@@ -67,10 +68,10 @@ def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], No
 
     if workers <= 1:
         for chain in todo:
-            collect(_solve_chain(chain))
+            collect(solve_chain(chain))
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            for future in as_completed([pool.submit(_solve_chain, chain) for chain in todo]):
+            for future in as_completed([pool.submit(solve_chain, chain) for chain in todo]):
                 collect(future.result())
     bar.close()
     return results
@@ -193,5 +194,5 @@ def chain_summary(points: Sequence[dict]) -> dict:
 def chain_sweep(fixed: dict, progress: Callable[[int, int], None] | None = None) -> dict:
     """One hip height along the Fig. 6 mass grid, by continuation: a queue job of the op3 suite."""
     fields = {k: v for k, v in fixed.items() if k not in ("model", "mass")}
-    points = _solve_chain([Op3Condition(**fields, mass=m) for m in MASS_GRID], progress)
+    points = solve_chain([Op3Condition(**fields, mass=m) for m in MASS_GRID], progress)
     return {"condition": {"model": "op3", **fields}, "points": points, "summary": chain_summary(points)}
