@@ -49,10 +49,10 @@ _OUTCOME_JSON = ("active", "momentum_rates")
 _KNOWN = {"model", "condition", "settings_hash", *_OUTCOME, *_OUTCOME_JSON}
 # What a point of a curve carries; the trajectory stays in the blob until a single point is asked for.
 POINT_FIELDS = (*_OUTCOME, *_OUTCOME_JSON)
-# Significant digits of the numbers in a stored trajectory: a relative 1e-4 is far below what an
-# animation or a plot shows, and it takes a third of full doubles (which barely compress), which is
-# what brings the shipped database near its size budget.
-BLOB_DIGITS = 4
+# Significant digits of the numbers in a stored trajectory: a relative 1e-3 is below what an
+# animation or a plot shows (the objective, limits and momenta keep full precision in their columns),
+# and it is what keeps the shipped database (about 23,000 solves) near its 50 MB budget.
+BLOB_DIGITS = 3
 # How often the response cache looks for writes by other processes; our own writes drop their
 # entries at once.
 SYNC_S = 0.25
@@ -632,6 +632,11 @@ class Store:
         # Leaving WAL mode needs the only connection to the file.
         self.close()
         self.db.execute("DELETE FROM jobs")
+        # Re-encode every blob at BLOB_DIGITS, so a file built across versions ships one precision.
+        rows = self.db.execute("SELECT key, blob FROM results").fetchall()
+        self.db.conn.executemany("UPDATE results SET blob = ? WHERE key = ?", [
+            (zlib.compress(_dumps(_significant(orjson.loads(zlib.decompress(blob)))), 9), key) for key, blob in rows])
+        self.db.conn.commit()
         self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
         self.db.execute("VACUUM")
         self.db.execute("PRAGMA journal_mode=DELETE")

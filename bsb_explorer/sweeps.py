@@ -1,8 +1,10 @@
 """BSB-versus-object-mass sweeps of the reduced-order mechanism, and the paper's Table I.
 
-A sweep walks the mass grid upward by continuation until the NLP becomes infeasible, walks back down
-from the last feasible mass, keeps the better optimum of the two walks at every mass (the NLPs have
-several local optima), and re-solves cold wherever a point still dips below both neighbours. It then refines the critical mass (golden section), the
+A sweep walks the mass grid upward by continuation until the NLP becomes infeasible (each solve falls
+back to IPOPT from the neighbour and then cold where SQP does not converge), and
+re-solves cold wherever a point dips below both neighbours (the NLPs have several local optima).
+A downward walk as well was measured over Table I: it bettered 1 of 1038 solves, by 2e-5 m/s, for
+a third of the time, so it is not run. It then refines the critical mass (golden section), the
 transition mass and the largest feasible mass (bisection) below the grid, all with real solves.
 """
 
@@ -84,11 +86,9 @@ def sweep_reduced(
             break
         grid.append(mass)
         prev = sol
-    for mass in reversed(grid[:-1]):  # downward continuation
-        prev = curve.solve(mass, curve.best[round(mass + mass_step, 10)])
     upward = [curve.capability(curve.best[m]) for m in grid]
     for i in spurious_dips(upward):
-        curve.solve(grid[i])  # a cold start as third opinion
+        curve.solve(grid[i])  # a cold start as a second opinion
     report(len(grid) + 1, len(grid) + 1)
     summary = _summarise(curve, grid, first_infeasible, mass_step)
     points = [_point(curve, m) for m in sorted(curve.best)]
