@@ -49,10 +49,16 @@ _OUTCOME_JSON = ("active", "momentum_rates")
 _KNOWN = {"model", "condition", "settings_hash", *_OUTCOME, *_OUTCOME_JSON}
 # What a point of a curve carries; the trajectory stays in the blob until a single point is asked for.
 POINT_FIELDS = (*_OUTCOME, *_OUTCOME_JSON)
-# Significant digits of the numbers in a stored trajectory: a relative 1e-3 is below what an
-# animation or a plot shows (the objective, limits and momenta keep full precision in their columns),
-# and it is what keeps the shipped database (about 23,000 solves) near its 50 MB budget.
-BLOB_DIGITS = 3
+# Significant digits of the numbers in a stored trajectory (the objective, limits and momenta keep full
+# precision in their columns). The ~22,000 reduced-order solves are animated, never plotted joint by
+# joint: 3 digits keep the shipped file near its 50 MB budget. The few OP3 and lifting solves are
+# plotted over time, where 3 digits would show as steps.
+BLOB_DIGITS = {"reduced": 3}
+DEFAULT_BLOB_DIGITS = 4
+
+
+def blob_digits(model: str) -> int:
+    return BLOB_DIGITS.get(model, DEFAULT_BLOB_DIGITS)
 # How often the response cache looks for writes by other processes; our own writes drop their
 # entries at once.
 SYNC_S = 0.25
@@ -62,7 +68,7 @@ def _dumps(obj: object) -> bytes:
     return orjson.dumps(obj, option=orjson.OPT_SERIALIZE_NUMPY)
 
 
-def _significant(obj: Any, digits: int = BLOB_DIGITS) -> Any:
+def _significant(obj: Any, digits: int) -> Any:
     """`obj` with every float array rounded to `digits` significant digits (as numpy arrays)."""
     if isinstance(obj, dict):
         return {k: _significant(v, digits) for k, v in obj.items()}
@@ -370,7 +376,8 @@ class Store:
             **{k: None if result.get(k) is None else cast(result[k]) for k, cast in _OUTCOME.items()},
             **{k: _dumps(result.get(k)).decode() for k in _OUTCOME_JSON},
             "com_x0": com[0][0], "com_y0": com[0][1],
-            "blob": zlib.compress(_dumps(_significant(extra)), 9), "created": time.time(),
+            "blob": zlib.compress(_dumps(_significant(extra, blob_digits(condition.model))), 9),
+            "created": time.time(),
         }
 
     def put_results(self, results: Iterable[dict], curve: tuple[dict, dict] | None = None) -> int:
@@ -632,10 +639,11 @@ class Store:
         # Leaving WAL mode needs the only connection to the file.
         self.close()
         self.db.execute("DELETE FROM jobs")
-        # Re-encode every blob at BLOB_DIGITS, so a file built across versions ships one precision.
-        rows = self.db.execute("SELECT key, blob FROM results").fetchall()
+        # Re-encode every blob at its model's digits, so a file built across versions ships one precision.
+        rows = self.db.execute("SELECT key, model, blob FROM results").fetchall()
         self.db.conn.executemany("UPDATE results SET blob = ? WHERE key = ?", [
-            (zlib.compress(_dumps(_significant(orjson.loads(zlib.decompress(blob)))), 9), key) for key, blob in rows])
+            (zlib.compress(_dumps(_significant(orjson.loads(zlib.decompress(blob)), blob_digits(model))), 9), key)
+            for key, model, blob in rows])
         self.db.conn.commit()
         self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
         self.db.execute("VACUUM")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from functools import partial
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
@@ -162,21 +163,24 @@ def stored_sweep(kind: str, value: float, direction: str = "forward", masses: st
                  db: str | None = None, workers: int = 2, progress: bool = True) -> dict:
     """A Fig. 6-8 height sweep (kind "height", value = step length) or a Fig. 9 basin (kind "basin",
     value = object mass), resumable into the SQLite store at `db` when one is given."""
-    on_result, skip = None, set()
+    on_result: Callable[[dict], None] | None = None
+    skip: set[str] = set()
     if db is not None:
         from .store import Store
 
         store = Store(db)
         chains = height_chains(value, direction, masses) if kind == "height" else basin_chains(value, masses)
         skip = {condition_key(c) for chain in chains for c in chain if store.get_result(c) is not None}
-
-        def on_result(result: dict) -> None:
-            store.put_results([result])
+        on_result = partial(_store_one, store)
 
     if kind == "height":
         return sweep_height(value, direction, masses, on_result=on_result, skip=skip, workers=workers,
                             progress=progress)
     return sweep_basin(value, masses, on_result=on_result, skip=skip, workers=workers, progress=progress)
+
+
+def _store_one(store, result: dict) -> None:
+    store.put_results([result])
 
 
 def chain_summary(points: Sequence[dict]) -> dict:

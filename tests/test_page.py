@@ -3,13 +3,17 @@ copy of the shipped database (or a small one solved here when none is built), wi
 and the viser viewer running. One server and one page serve the whole file to keep it short."""
 
 import io
+import os
 import time
 
 import pytest
 
 from bsb_explorer import livepage
 
-pytestmark = pytest.mark.browser
+# CI installs Debian's chromium (.ci/run) and runs these; elsewhere they say why they did not run.
+pytestmark = [pytest.mark.browser,
+              pytest.mark.skipif(not os.path.exists(livepage.CHROMIUM),
+                                 reason=f"needs Debian's chromium at {livepage.CHROMIUM} (apt-get install chromium)")]
 Image = pytest.importorskip("PIL.Image")
 
 REDUCED_PANELS = ["fig4_torque", "fig4_bos", "fig5", "bands", "motion"]

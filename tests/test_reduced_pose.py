@@ -1,6 +1,5 @@
 """The BSB start pose of the reduced-order mechanism (paper Sec. 4.2)."""
 
-import numpy as np
 import pytest
 
 from bsb_explorer.models.reduced import ReducedMechanism, centre_of_mass, initial_pose, point_positions

@@ -8,7 +8,7 @@ import pytest
 
 from bsb_explorer import engine
 from bsb_explorer.conditions import ReducedCondition
-from bsb_explorer.store import SCHEMA_VERSION, SYNC_S, QueueFull, Store, condition_columns, BLOB_DIGITS
+from bsb_explorer.store import SCHEMA_VERSION, SYNC_S, QueueFull, Store, blob_digits, condition_columns
 
 CURVE = {"model": "reduced", "torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
 
@@ -50,7 +50,7 @@ def test_result_round_trip_keeps_outcome_exactly_and_trajectory_to_storage_preci
     for key in ("model", "condition", "settings_hash", "velocity", "success", "status", "iterations",
                 "solve_time_s", "active", "momentum_rates"):
         assert back[key] == original[key], key
-    rtol = 10.0 ** (1 - BLOB_DIGITS)  # rounding to BLOB_DIGITS significant digits
+    rtol = 10.0 ** (1 - blob_digits("reduced"))  # rounding to the stored significant digits
     np.testing.assert_allclose(back["trajectory"]["q"], original["trajectory"]["q"], rtol=rtol, atol=1e-12)
     assert back["trajectory"]["joint_names"] == original["trajectory"]["joint_names"]
 
