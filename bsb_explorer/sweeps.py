@@ -11,6 +11,7 @@ transition mass and the largest feasible mass (bisection) below the grid, all wi
 from __future__ import annotations
 
 import math
+import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable
 
@@ -186,8 +187,14 @@ def table1(
             rows.append(_table1_row(job))
             report(len(rows), len(jobs))
         return rows
-    with ProcessPoolExecutor(workers) as pool:
-        for row in pool.map(_table1_row, jobs):
-            rows.append(row)
-            report(len(rows), len(jobs))
-    return rows
+    # Longest first: a condition's cost grows with its mass range, which scales with the torque limit,
+    # and starting the two 2 tau_ref sweeps first halves the wall time on two processes (measured).
+    order = sorted(range(len(jobs)), key=lambda i: -jobs[i][0])
+    by_index = {}
+    # Fresh interpreters: a worker forked from a process that has already solved inherits its BLAS
+    # thread state and ran 4x slower per NLP (measured).
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("forkserver")) as pool:
+        for i, row in zip(order, pool.map(_table1_row, [jobs[i] for i in order])):
+            by_index[i] = row
+            report(len(by_index), len(jobs))
+    return [by_index[i] for i in range(len(jobs))]

@@ -66,8 +66,13 @@ def test_an_exception_is_stored_with_its_traceback(running):
 def test_a_worker_killed_from_outside_fails_only_its_job(running):
     queue, _ = running
     job, _ = queue.submit("sleep", "sleep-kill", {"seconds": 20})
-    worker = queue_helpers.wait_for(lambda: (queue.store.job(job["id"]) or {}).get("worker"))
-    os.kill(int(worker.split()[1]), signal.SIGKILL)
+
+    def worker_pid() -> int | None:
+        # The claiming thread names itself first; the pid follows once the worker process has the job.
+        parts = ((queue.store.job(job["id"]) or {}).get("worker") or "").split()
+        return int(parts[1]) if len(parts) > 1 else None
+
+    os.kill(queue_helpers.wait_for(worker_pid), signal.SIGKILL)
     (killed,) = queue.wait([job["id"]], timeout_s=30)
     assert killed["state"] == "failed" and "died" in killed["error"]
 

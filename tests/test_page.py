@@ -97,6 +97,9 @@ def test_mass_slider_moves_the_marker_and_the_plotted_motion(page, live, browser
     marker = selected_mark(page, "fig4_torque")
     motion = page.evaluate("document.getElementById('motion').data[0].y.slice()")
     press(page, "mass", "ArrowRight", times=4)  # 0.05 kg a step
+    # Each key press redraws; wait for the redraw of the last one.
+    page.wait_for_function("(x) => Math.abs(document.getElementById('fig4_torque').layout.shapes"
+                           ".find((s) => s.name === 'selected').xanchor - x) < 1e-6", arg=marker["x"] + 0.2)
     moved = selected_mark(page, "fig4_torque")
     assert moved["x"] == pytest.approx(marker["x"] + 0.2)
     assert moved["y"] != marker["y"]
