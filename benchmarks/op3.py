@@ -1,6 +1,6 @@
 """Benchmark of the OP3 BSB NLP: build time, median solve time cold and warm, optional Fig. 6 sweep.
 
-    python benchmarks/op3.py                 # one core: build, 6 cold + 3 chains of 6 warm solves
+    python benchmarks/op3.py                 # one core: build, 6 cold solves, 2 Fig. 6 chains (30 warm)
     python benchmarks/op3.py --fig6 --workers 2   # the whole Fig. 6 sweep (672 NLPs)
 """
 
@@ -30,7 +30,9 @@ def main() -> None:
     print(f"cold: median {statistics.median(r['solve_time_s'] for r in cold):.3f} s, "
           f"median {statistics.median(r['iterations'] for r in cold)} iterations, "
           f"{sum(r['success'] for r in cold)}/{len(cold)} solved")
-    chains = height_chains(0.0, mass_grid=(0.0, 0.3, 0.6, 0.9, 1.2, 1.5), hip_heights=(0.12, 0.155, 0.19))
+    # two chains of the Fig. 6 sweep as it runs: along the mass in 0.1 kg steps, each point started
+    # from the last one's primal and dual solution
+    chains = height_chains(0.0, hip_heights=(0.12, 0.19))
     warm = [r for r in run(chains, workers=1, progress=False) if r["condition"]["mass"] > 0]
     print(f"warm (continuation along the mass): median {statistics.median(r['solve_time_s'] for r in warm):.3f} s, "
           f"median {statistics.median(r['iterations'] for r in warm)} iterations, "

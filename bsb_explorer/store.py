@@ -634,11 +634,17 @@ class Store:
         return added
 
     def finalize(self) -> None:
-        """Make the file fit to ship: drop the jobs (the manifest records failures), compact it, and
-        leave WAL mode so it reads from a read-only folder as one self-contained file."""
+        """Make the file fit to ship: drop the jobs (the manifest records failures) and the results of
+        superseded solver settings, compact it, and leave WAL mode so it reads from a read-only folder
+        as one self-contained file."""
         # Leaving WAL mode needs the only connection to the file.
         self.close()
         self.db.execute("DELETE FROM jobs")
+        # Results of superseded solver settings can never be served by this build: they only take space.
+        for model in {r[0] for r in self.db.execute("SELECT DISTINCT model FROM results UNION SELECT model FROM curves")}:
+            current = self.settings(model)[1]
+            for table in ("results", "curves"):
+                self.db.execute(f"DELETE FROM {table} WHERE model = ? AND settings_hash != ?", [model, current])
         # Re-encode every blob at its model's digits, so a file built across versions ships one precision.
         rows = self.db.execute("SELECT key, model, blob FROM results").fetchall()
         self.db.conn.executemany("UPDATE results SET blob = ? WHERE key = ?", [

@@ -20,7 +20,7 @@ from tqdm import tqdm
 from bsb_explorer.conditions import Op3Condition, stable_hash
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.engine import stamp
-from bsb_explorer.problems.op3_bsb import settings, solve_op3
+from bsb_explorer.problems.op3_bsb import settings, solve_op3, without_multipliers
 
 MASS_GRID = tuple(round(0.1 * i, 1) for i in range(16))
 """Object masses of Fig. 6: 0 to 1.5 kg in steps of 0.1 kg."""
@@ -36,18 +36,19 @@ def condition_key(condition: Op3Condition) -> str:
 
 
 def solve_chain(chain: Sequence[Op3Condition], progress: Callable[[int, int], None] | None = None) -> list[dict]:
-    """Solve `chain` in order, each point warm-started from the last success (cold where that fails)."""
+    """Solve `chain` in order, each point warm-started from the last success, multipliers included
+    (cold where that fails)."""
     results, warm = [], None
     for i, condition in enumerate(chain):
         if progress is not None:
             progress(i, len(chain))
-        result = solve_op3(condition, warm)
+        result = solve_op3(condition, warm, keep_multipliers=True)
         if not result["success"] and warm is not None:  # a continuation step can fall off: retry cold
-            cold = solve_op3(condition)
+            cold = solve_op3(condition, keep_multipliers=True)
             result = cold if cold["success"] else result
         if result["success"]:
             warm = result
-        results.append(stamp(result, condition, settings()))
+        results.append(stamp(without_multipliers(result), condition, settings()))
     return results
 
 

@@ -144,9 +144,12 @@ def test_shipping_and_merging_into_a_user_copy(tmp_path, solved):
     shipped = Store(tmp_path / "shipped.sqlite")
     shipped.put_results(solved)
     shipped.submit_job("solve", "k", {})
+    superseded = next(shipped.db["results"].rows) | {"key": "old", "settings_hash": "superseded"}
+    shipped.db["results"].insert(superseded)
     shipped.finalize()
     assert shipped.db.execute("PRAGMA journal_mode").fetchone()[0] == "delete"
     assert shipped.counts()["jobs"]["queued"] == 0
+    assert shipped.db.execute("SELECT count(*) FROM results WHERE key = 'old'").fetchone()[0] == 0
     shipped.close()
 
     readonly = Store(tmp_path / "shipped.sqlite", readonly=True)

@@ -51,8 +51,14 @@ STRAIGHT_KNEE = 0.02
 """Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
 ACTIVE_TOL = 1e-4
 IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
-         "mu_strategy": "adaptive", "max_iter": 500, "print_level": 0, "linear_solver": "mumps"}
-"""Solver options; the tolerances hold the velocity to about 1e-5 m/s (looser ones stop early)."""
+         "mu_strategy": "adaptive", "max_iter": 500, "print_level": 0, "linear_solver": "mumps",
+         "mumps_scaling": 0, "mumps_permuting_scaling": 0}
+"""Solver options; the tolerances hold the velocity to about 1e-5 m/s (looser ones stop early).
+MUMPS's own scalings of the KKT matrix took 4-5 ms of each iteration's 11 for no fewer iterations."""
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4, "warm_start_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6,
+              "warm_start_mult_bound_push": 1e-6}
+"""Added for a solve started from a neighbour's primal and dual solution (continuation along a sweep):
+about half the iterations of a primal-only start, the same optimum to 1e-8 m/s (benchmarks/op3.py)."""
 ALPHAS = ("alpha1", "alpha2", "alpha5")
 _FREE = [group[0] for group in op3_pose.FREE_COORDINATES]
 
@@ -75,12 +81,13 @@ def settings() -> dict:
     """
     return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "mu": MU,
             "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
-            "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT}
+            "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT}
 
 
 @dataclass
 class _Problem:
     solver: ca.Function
+    warm_solver: ca.Function  # the same NLP, started from given multipliers
     spline: UniformBSpline
     times: np.ndarray  # constraint samples; the alphas live here and are linear in between
     instant: ca.Function
@@ -222,15 +229,17 @@ def _build(step_length: float, masses: str) -> _Problem:
     g = ca.vertcat(*rows)
     objective = -sign * outs["com_vel"][0, first]
     nlp = {"x": ca.vertcat(x, ca.vec(U)), "p": ca.vertcat(m, sign), "f": objective, "g": g}
-    opts = {"ipopt": dict(IPOPT), "print_time": False, "expand": True}
+    # NaNs at trial points (a leg out of reach) are expected: IPOPT steps back from them
+    opts = {"ipopt": dict(IPOPT), "print_time": False, "expand": True, "show_eval_warnings": False}
     solver = ca.nlpsol("op3_bsb", "ipopt", nlp, opts)
+    warm_solver = ca.nlpsol("op3_bsb_warm", "ipopt", nlp, {**opts, "ipopt": {**IPOPT, **WARM_IPOPT}})
 
     lbx = np.full((n, nz), -np.inf)
     ubx = np.full((n, nz), np.inf)
     for col, joint in ((head, "head_tilt"), (arm, op3.ARMS[0])):
         lbx[:, col], ubx[:, col] = op3.JOINT_LIMITS[joint]
     free = np.full(U.numel(), np.inf)
-    return _Problem(solver, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
+    return _Problem(solver, warm_solver, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
                     np.r_[lbx.T.ravel(), np.zeros(A.numel()), -free],
                     np.r_[ubx.T.ravel(), np.ones(A.numel()), free], np.array(lo), np.array(hi),
                     nz, step_length, masses, time.perf_counter() - start)
@@ -303,11 +312,13 @@ def _trajectory(values: dict, times) -> dict:
 REPORT_POINTS = 8 * INTERVALS + 1
 
 
-def solve_op3(condition: Op3Condition, warm: dict | None = None) -> dict:
+def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multipliers: bool = False) -> dict:
     """Solve one BSB point; never raises for a solver failure or a pose that does not exist.
 
     `warm` is an earlier result of the same step length and mass set: its decision vector
-    (`result["warm_start"]["x"]`) starts the solver, with the new initial pose put in place.
+    (`result["warm_start"]["x"]`) starts the solver, with the new initial pose put in place, and
+    where it carries them (`keep_multipliers`), its multipliers too. Multipliers are thousands of
+    numbers that only a continuation in this process needs, so results keep them only when asked.
     Contacts: foot p = 1 is the right foot at X = 0, p = 2 the left foot at X = sl; force is
     [Fx, Fy] in the paper frame, cop the CoP X relative to the sole centre, moment about it.
     """
@@ -324,26 +335,33 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None) -> dict:
     n = prob.spline.n_ctrl
     lbx[0: n * prob.nz: n] = ubx[0: n * prob.nz: n] = z0  # first control point = initial pose (eq. 12)
     x0 = _cold_start(prob, z0)
-    if warm and warm.get("warm_start") and len(warm["warm_start"]["x"]) == x0.size:
+    solver, duals = prob.solver, {}
+    start_from = (warm or {}).get("warm_start") or {}
+    if len(start_from.get("x", ())) == x0.size:
         # the neighbour's motion with its first control point moved to the new pose (by the
         # bounds below); a neighbour far enough away to put a leg out of reach starts cold instead
-        guess = np.clip(np.asarray(warm["warm_start"]["x"], dtype=float), lbx[: x0.size], ubx[: x0.size])
+        guess = np.clip(np.asarray(start_from["x"], dtype=float), lbx[: x0.size], ubx[: x0.size])
         lifted = np.array(prob.lift(guess)).ravel()
         g = np.array(prob.solver.get_function("nlp_g")(np.r_[guess, lifted], [condition.mass, 1.0]))
         if np.isfinite(g).all():
             x0 = guess
+            if "lam_g" in start_from:
+                solver, duals = prob.warm_solver, {"lam_x0": start_from["lam_x"], "lam_g0": start_from["lam_g"]}
     sign = 1.0 if condition.direction == "forward" else -1.0
     start = time.perf_counter()
     x0 = np.clip(x0, lbx[: x0.size], ubx[: x0.size])
-    sol = prob.solver(x0=np.r_[x0, np.array(prob.lift(x0)).ravel()], lbx=lbx, ubx=ubx, lbg=prob.lbg,
-                      ubg=prob.ubg, p=[condition.mass, sign])
+    sol = solver(x0=np.r_[x0, np.array(prob.lift(x0)).ravel()], lbx=lbx, ubx=ubx, lbg=prob.lbg,
+                 ubg=prob.ubg, p=[condition.mass, sign], **duals)
     elapsed = time.perf_counter() - start
-    stats = prob.solver.stats()
+    stats = solver.stats()
     x = np.array(sol["x"]).ravel()[: x0.size]
     times = np.linspace(0.0, prob.spline.duration, REPORT_POINTS)
     values = evaluate(prob, x, condition.mass, times)
     success = bool(stats["success"])
     weight = (op3_pose.stance_model(condition.masses)[0].mass + condition.mass) * op3.GRAVITY
+    warm_start = {"x": x.tolist()}
+    if keep_multipliers:
+        warm_start |= {"lam_x": np.array(sol["lam_x"]).ravel(), "lam_g": np.array(sol["lam_g"]).ravel()}
     return {
         **base,
         "velocity": float(values["com_vel"][0, 0]) if success else None,
@@ -355,9 +373,15 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None) -> dict:
         "com_y": float(pose["com"][1]),
         "pose": {"joint_names": pose["joint_names"], "q": pose["q"], "com": pose["com"]},
         "trajectory": _trajectory(values, times),
-        "warm_start": {"x": x.tolist()},
+        "warm_start": warm_start,
     }
 
+
+def without_multipliers(result: dict) -> dict:
+    """`result` as it is stored: its warm start without the multipliers of `keep_multipliers`."""
+    if "warm_start" not in result:
+        return result
+    return {**result, "warm_start": {"x": result["warm_start"]["x"]}}
 
 
 def resample(result: dict, points: int | None = None) -> dict:
