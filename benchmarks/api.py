@@ -84,7 +84,14 @@ def _load(port: int, paths_: list[str], clients: int, requests: int) -> dict:
                                for _ in range(clients)))
         return time.perf_counter() - start
 
-    seconds = asyncio.run(run())
+    runner = asyncio.run
+    try:  # the loop the server runs on too (uvicorn takes it when installed): the client then costs less
+        import uvloop
+
+        runner = uvloop.run
+    except ImportError:
+        pass
+    seconds = runner(run())
     ms = np.array(latencies) * 1e3
     return {"requests": len(ms), "errors": len(errors), "p50_ms": float(np.percentile(ms, 50)),
             "p99_ms": float(np.percentile(ms, 99)), "req_per_s": len(ms) / seconds}

@@ -60,6 +60,20 @@ def _progress_bar(description: str):
     return bar, update
 
 
+def _description(args: argparse.Namespace) -> str | None:
+    """The op3 `masses` of the arguments: --masses, or the name of the file given with --urdf."""
+    if args.urdf is None:
+        return args.masses
+    if args.masses is not None:
+        raise BadInput("--urdf: give either --urdf or --masses")
+    from .models import op3_files
+
+    try:
+        return op3_files.register(args.urdf)
+    except ValueError as err:
+        raise BadInput(f"--urdf: {err}") from None
+
+
 # --- commands --------------------------------------------------------------------------------------
 def cmd_solve(args: argparse.Namespace) -> None:
     from . import engine
@@ -70,7 +84,7 @@ def cmd_solve(args: argparse.Namespace) -> None:
         condition = _condition(ReducedCondition, fields, REDUCED_FLAGS)
     else:
         fields = {"mass": args.mass, "hip_height": args.hip_height, "step_length": args.step_length,
-                  "com_x": args.com_x, "direction": args.direction, "masses": args.masses}
+                  "com_x": args.com_x, "direction": args.direction, "masses": _description(args)}
         condition = _condition(Op3Condition, fields, OP3_FLAGS)
     result = engine.solve(condition)
 
@@ -105,7 +119,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
         kind, value = ("basin", args.mass) if args.basin else ("height", args.step_length or 0.0)
         fields = {"mass": value if args.basin else 0.0, "step_length": 0.0 if args.basin else value,
-                  "direction": args.direction, "masses": args.masses}
+                  "direction": args.direction, "masses": _description(args)}
         condition = _condition(Op3Condition, fields, OP3_FLAGS)
         if args.basin and args.mass is None:
             raise BadInput("--mass: a basin sweep needs the object mass")
@@ -236,6 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--step-length", type=float, help="op3: step length, m")
         p.add_argument("--com-x", type=float, help="op3: initial CoM X, m")
         p.add_argument("--masses", choices=["paper", "urdf"], help="op3: link masses")
+        p.add_argument("--urdf", metavar="PATH", help="op3: another planar description (joints and frames as "
+                       "`model urdf op3` prints them) instead of --masses")
         p.add_argument("--direction", choices=["forward", "backward"])
 
     p = command("solve", cmd_solve, "Solve one BSB point.")

@@ -10,7 +10,9 @@ import hashlib
 import json
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from .models import op3_files
 
 Direction = Literal["forward", "backward"]
 Mass = Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, description="object mass, kg")]
@@ -47,7 +49,16 @@ class Op3Condition(_Condition):
         Field(ge=-0.07, le=0.2, allow_inf_nan=False, description="initial CoM X, m; default BoS centre"),
     ] = None
     direction: Direction = "forward"
-    masses: Literal["paper", "urdf"] = "paper"
+    masses: Annotated[str, Field(pattern=r"^(paper|urdf|file-[0-9a-f]{16})$",
+                                 description="the description: the project's OP3 with the paper's masses "
+                                             "or the ROBOTIS URDF's, or a file registered with --urdf")] = "paper"
+
+    @field_validator("masses")
+    @classmethod
+    def _registered(cls, masses: str) -> str:
+        if masses.startswith("file-") and not op3_files.is_registered(masses):
+            raise ValueError(f"{masses} is not a registered description here: pass its file with --urdf PATH")
+        return masses
 
 
 class LiftingCondition(_Condition):

@@ -3,12 +3,14 @@
 Tables (schema version in `PRAGMA user_version`, upgraded by `_MIGRATIONS`):
 - `results`: one solved point per row, keyed by `condition_hash(condition, settings)`, with every
   condition parameter as its own column, the outcome (velocity, success, status, iterations, solve
-  time, active constraints, momentum rates, onset CoM) and the trajectory and pose as a zlib-compressed
-  orjson blob. The settings hash is a column too, and every query filters on the engine's current one,
+  time, active constraints, momentum rates, onset CoM) and the trajectory and pose as a compressed
+  orjson blob (`blobs`: zlib, or zstd with a dictionary of its model trained when the file is
+  shipped). The settings hash is a column too, and every query filters on the engine's current one,
   so results of different solver settings never mix.
 - `curves`: the summary of one sweep (transition, critical mass, ...), keyed like results but without
   the swept parameter; a curve row means the sweep finished.
 - `jobs`: the durable solve queue (see jobs.py for how it runs).
+- `dictionaries`: those zstd dictionaries, by the id every blob's frame names.
 - `meta`: build id of a shipped database and the write generation that keeps caches honest.
 
 Serialised read responses are cached in an LRU keyed by query; a write of a result drops exactly the
@@ -26,7 +28,6 @@ import sqlite3
 import threading
 import time
 import typing
-import zlib
 from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -37,10 +38,12 @@ from typing import Any
 import numpy as np
 import orjson
 import sqlite_utils
+import zstandard
 
+from . import blobs
 from .conditions import MODELS, condition_hash, parse_condition, stable_hash
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 JOB_STATES = ("queued", "running", "done", "failed", "cancelled")
 ACTIVE_STATES = ("queued", "running")
 # The outcome fields a result dict carries beside its condition (docs/CONTRACTS.md).
@@ -125,7 +128,12 @@ def _v1(db: sqlite_utils.Database) -> None:
     db["meta"].insert({"key": "generation", "value": "0"})
 
 
-_MIGRATIONS: list[Callable[[sqlite_utils.Database], None]] = [_v1]
+def _v2(db: sqlite_utils.Database) -> None:
+    """The zstd dictionaries of the result blobs."""
+    db["dictionaries"].create({"id": int, "model": str, "data": bytes}, pk="id")
+
+
+_MIGRATIONS: list[Callable[[sqlite_utils.Database], None]] = [_v1, _v2]
 assert len(_MIGRATIONS) == SCHEMA_VERSION
 
 
@@ -246,6 +254,7 @@ class Store:
         self._connections: list[sqlite3.Connection] = []
         self._lock = threading.Lock()
         self._settings: dict[str, tuple[dict, str]] = {}
+        self._dictionaries: dict[int, zstandard.ZstdCompressionDict] = {}
         self._cache = _ResponseCache(cache_size)
         self._synced = -SYNC_S
         if readonly:
@@ -376,7 +385,8 @@ class Store:
             **{k: None if result.get(k) is None else cast(result[k]) for k, cast in _OUTCOME.items()},
             **{k: _dumps(result.get(k)).decode() for k in _OUTCOME_JSON},
             "com_x0": com[0][0], "com_y0": com[0][1],
-            "blob": zlib.compress(_dumps(_significant(extra, blob_digits(condition.model))), 9),
+            "blob": blobs.encode(_dumps(_significant(extra, blob_digits(condition.model))),
+                                 self._encoding_dictionary(condition.model)),
             "created": time.time(),
         }
 
@@ -407,15 +417,50 @@ class Store:
         """Store a sweep's points and summary (`sweeps.sweep_*` return value; its condition names the model)."""
         return self.put_results(sweep["points"], curve=(sweep["condition"], sweep["summary"]))
 
-    @staticmethod
-    def _decode(row: dict) -> dict:
+    def _decode(self, row: dict) -> dict:
         """A stored row back as the result dict it was stored from."""
         model = row["model"]
         names = [n for n in MODELS[model].model_fields if n != "model"]
         _outcome(row)
         out = {"model": model, "condition": {"model": model, **{n: row[n] for n in names}},
                "settings_hash": row["settings_hash"], **{k: row[k] for k in POINT_FIELDS}}
-        return out | orjson.loads(zlib.decompress(row["blob"]))
+        return out | orjson.loads(blobs.decode(row["blob"], self._dictionary))
+
+    # -- blob dictionaries ------------------------------------------------------------------------
+
+    def _dictionary(self, ident: int) -> zstandard.ZstdCompressionDict:
+        """The zstd dictionary `ident` (kept: it only ever comes from this file's table)."""
+        if ident not in self._dictionaries:
+            row = self.db.execute("SELECT data FROM dictionaries WHERE id = ?", [ident]).fetchone()
+            if row is None:
+                raise LookupError(f"{self.path} lacks the zstd dictionary {ident} of a stored blob")
+            self._dictionaries[ident] = zstandard.ZstdCompressionDict(row[0])
+        return self._dictionaries[ident]
+
+    def _encoding_dictionary(self, model: str) -> zstandard.ZstdCompressionDict | None:
+        """The dictionary new blobs of `model` are written with: one trained for it, if any."""
+        row = self.db.execute("SELECT id FROM dictionaries WHERE model = ? ORDER BY id LIMIT 1",
+                              [model]).fetchone()
+        return None if row is None else self._dictionary(row[0])
+
+    def _retrain_dictionaries(self) -> None:
+        """Train one dictionary per model on its stored blobs, re-encode them all with it (at the
+        model's digits), and drop dictionaries no blob uses any more."""
+        rows = self.db.execute("SELECT key, model, blob FROM results WHERE blob IS NOT NULL").fetchall()
+        payloads: dict[str, list[tuple[str, bytes]]] = {}
+        for key, model, blob in rows:
+            value = _significant(orjson.loads(blobs.decode(blob, self._dictionary)), blob_digits(model))
+            payloads.setdefault(model, []).append((key, _dumps(value)))
+        with self._write() as db:
+            db.execute("DELETE FROM dictionaries")
+            for model, items in payloads.items():
+                dictionary = blobs.train([p for _, p in items])
+                if dictionary is not None:
+                    db["dictionaries"].insert({"id": dictionary.dict_id(), "model": model,
+                                               "data": dictionary.as_bytes()}, replace=True)
+                    self._dictionaries[dictionary.dict_id()] = dictionary
+                db.conn.executemany("UPDATE results SET blob = ? WHERE key = ?",
+                                    [(blobs.encode(p, dictionary), key) for key, p in items])
 
     def get_result(self, condition: Any) -> dict | None:
         """The full stored result (with trajectory and pose) of `condition`, or None."""
@@ -623,8 +668,10 @@ class Store:
         self.db.execute("ATTACH DATABASE ? AS src", [f"file:{source}?immutable=1"])
         try:
             with self._write() as db:
-                for table in ("results", "curves"):
+                for table in ("dictionaries", "results", "curves"):  # the dictionaries their blobs name
                     theirs = {r[1] for r in db.execute(f"PRAGMA src.table_info({table})").fetchall()}
+                    if not theirs:  # a file from before that table
+                        continue
                     cols = _q(*(c for c in db[table].columns_dict if c in theirs))
                     n = db.execute(f"INSERT OR IGNORE INTO {table} ({cols}) SELECT {cols} FROM src.{table}").rowcount
                     added += n if table == "results" else 0
@@ -645,12 +692,8 @@ class Store:
             current = self.settings(model)[1]
             for table in ("results", "curves"):
                 self.db.execute(f"DELETE FROM {table} WHERE model = ? AND settings_hash != ?", [model, current])
-        # Re-encode every blob at its model's digits, so a file built across versions ships one precision.
-        rows = self.db.execute("SELECT key, model, blob FROM results").fetchall()
-        self.db.conn.executemany("UPDATE results SET blob = ? WHERE key = ?", [
-            (zlib.compress(_dumps(_significant(orjson.loads(zlib.decompress(blob)), blob_digits(model))), 9), key)
-            for key, model, blob in rows])
-        self.db.conn.commit()
+        # One precision per model however the file was built, and dictionaries fitted to what it holds.
+        self._retrain_dictionaries()
         self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
         self.db.execute("VACUUM")
         self.db.execute("PRAGMA journal_mode=DELETE")

@@ -381,7 +381,7 @@ class Viewer:
         self.server.scene.set_up_direction("+z")
         self.server.scene.add_grid("/ground", width=0.8, height=0.5, cell_size=0.05, section_size=0.25,
                                    cell_color=(225, 228, 232), section_color=(190, 195, 202), plane="xy")
-        self._urdfs: dict[str, str] = {}  # OP3 masses option ("paper", "urdf") -> URDF text
+        self._urdfs: dict[str, str] = {}  # OP3 description (condition's masses) -> URDF text
         # Re-entrant: setting a GUI value runs its callbacks at once, in the thread that holds the lock.
         self._lock = threading.RLock()
         self._anim: Animation | None = None
@@ -428,9 +428,9 @@ class Viewer:
 
     def _urdf(self, masses: str) -> str:
         if masses not in self._urdfs:
-            from .models import op3
+            from .models import op3_files
 
-            self._urdfs[masses] = op3.planar_urdf(masses)
+            self._urdfs[masses] = op3_files.urdf(masses)
         return self._urdfs[masses]
 
     def show(self, result: dict) -> Animation:

@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from bsb_explorer.dynamics.stance import DoubleStance
 from bsb_explorer.dynamics.tree import PlanarTree, dynamics_function
-from bsb_explorer.models import op3
+from bsb_explorer.models import op3, op3_files
 
 HIP_HEIGHTS = tuple(float(h) for h in np.linspace(0.12, 0.19, 21))
 """Hip pitch axis heights of the sweep vs CoM height (paper Sec. 7.2)."""
@@ -33,9 +33,9 @@ _REACH = 0.999  # a leg may stretch to this fraction of its length: the straight
 
 
 @functools.lru_cache(maxsize=None)
-def stance_model(masses: op3.Masses = "paper"):
+def stance_model(masses: str = "paper"):
     """(tree, stance map, dynamics function with the object at the hands) of the OP3."""
-    tree = PlanarTree(op3.build_model(masses))
+    tree = PlanarTree(op3.load_model(op3_files.urdf(masses)))
     stance = DoubleStance(tree, FREE_COORDINATES,
                           {s: (*op3.LEGS[s], op3.SOLE_FRAMES[s]) for s in STANCE_ORDER})
     return tree, stance, dynamics_function(tree, op3.HAND_FRAMES)
@@ -62,7 +62,7 @@ def _trunk_x_range(stance: DoubleStance, trunk_y: float, soles: list[float]) -> 
 
 
 def initial_pose(hip_height: float, step_length: float = 0.0, mass: float = 0.0,
-                 com_x: float | None = None, masses: op3.Masses = "paper") -> dict:
+                 com_x: float | None = None, masses: str = "paper") -> dict:
     """The initial pose for one BSB point; raises ValueError if it violates a joint limit.
 
     Returns {"joint_names", "q" (solver order), "z" (free coordinates), "hip_height",
