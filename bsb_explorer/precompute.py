@@ -156,6 +156,10 @@ def _manifest(store: Store, suites: list[Suite], models: list[str], sweeps: int,
         "lifting": [c.key() for c in LIFTING],
         "counts": {"sweeps": sweeps, "failed_sweeps": len(failed), "results": counts["results"],
                    "curves": counts["curves"]},
+        # what the stored results cost to solve, however many resumed builds they took
+        "solve_seconds": {m: round(store.db.execute("SELECT sum(solve_time_s) FROM results WHERE model = ? AND "
+                                                    "settings_hash = ?", [m, store.settings(m)[1]]).fetchone()[0] or 0.0, 1)
+                          for m in models},
         "failed": failed,
         "solver_settings": {m: store.settings(m)[0] for m in models},
         "settings_hash": {m: store.settings(m)[1] for m in models},

@@ -62,6 +62,13 @@ DEFAULT_BLOB_DIGITS = 4
 
 def blob_digits(model: str) -> int:
     return BLOB_DIGITS.get(model, DEFAULT_BLOB_DIGITS)
+
+
+PAGE_SIZE = 8192
+"""Page size of a new or shipped file. Rows of ~1.7 kB (zstd blob and columns) packed into 1 kB
+pages left a sixth of the file unused; on the full database 8 kB pages came out smallest (47.6 MB
+against 53.7 MB at 1 kB, 54.3 MB at 4 kB, 50.3 MB at 16 kB)."""
+
 # How often the response cache looks for writes by other processes; our own writes drop their
 # entries at once.
 SYNC_S = 0.25
@@ -280,9 +287,7 @@ class Store:
             else:
                 # isolation_level None: every statement commits on its own unless inside _write().
                 conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None, check_same_thread=False)
-                # Small pages for a new file: a ~4 kB trajectory blob then wastes half of 1 kB of its
-                # last overflow page rather than half of 4 kB (no effect on an existing file).
-                conn.execute("PRAGMA page_size=1024")
+                conn.execute(f"PRAGMA page_size={PAGE_SIZE}")  # no effect on an existing file
                 conn.execute("PRAGMA journal_mode=WAL")
                 # NORMAL in WAL mode loses nothing when the process is killed, only on power loss.
                 conn.execute("PRAGMA synchronous=NORMAL")
@@ -695,8 +700,9 @@ class Store:
         # One precision per model however the file was built, and dictionaries fitted to what it holds.
         self._retrain_dictionaries()
         self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        self.db.execute("PRAGMA journal_mode=DELETE")  # a page size change needs a rollback journal
+        self.db.execute(f"PRAGMA page_size={PAGE_SIZE}")
         self.db.execute("VACUUM")
-        self.db.execute("PRAGMA journal_mode=DELETE")
 
     def integrity(self) -> str:
         """`PRAGMA integrity_check`: "ok" for a sound file."""

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import gc
 import importlib.util
 import inspect
 import math
@@ -60,6 +61,10 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         for model in MODELS:  # load the engine now rather than in the first request
             store.available(model)
+        # The ~100,000 objects loaded by now (engine, FastAPI, pydantic) would be traversed by every
+        # full collection, about 30 ms that lands on whichever requests are in flight: the p99.
+        gc.collect()
+        gc.freeze()
         queue.start(make_executor(workers, dask_scheduler))
         try:
             yield

@@ -1,0 +1,90 @@
+"""The OP3 tables of docs/RESULTS.md (paper Fig. 6-9), printed as markdown from a results database.
+
+Run: python scripts/results_op3.py [--db precomputed/bsb.sqlite]
+Every number is read from stored solves under the current solver settings; Fig. 7 and the critical
+masses come from `sweeps_op3.mass_curve` and `critical_mass` over those points.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+
+from bsb_explorer import paths
+from bsb_explorer.sweeps_op3 import BASIN_MASSES, COM_Y_SAMPLE, STEP_LENGTHS, critical_mass, mass_curve
+from bsb_explorer.store import Store
+
+TABLE_MASSES = (0.0, 0.3, 0.6, 0.9, 1.2, 1.5)
+
+
+def _cell(value: float | None, digits: int = 3) -> str:
+    return "infeasible" if value is None else f"{value:.{digits}f}"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+            *("| " + " | ".join(r) + " |" for r in rows)]
+
+
+def ok(point: dict | None) -> bool:
+    return point is not None and bool(point["success"])
+
+
+def height_tables(store: Store, step_length: float) -> list[str]:
+    """Fig. 6 (every second hip height), Fig. 7, the critical mass and Fig. 8 (every fourth)."""
+    fixed = {"step_length": step_length, "direction": "forward", "masses": "paper",
+             "com_x": None}  # None: not the basin's points, which share hip height 0.19 m
+    points = store.points("op3", fixed, order_by=("hip_height", "mass"), axes=("hip_height", "mass", "com_y0"))
+    at = {(round(p["hip_height"], 4), round(p["mass"], 1)): p for p in points}
+    heights = sorted({h for h, _ in at})
+    fig6 = [[f"{h:.4f}", _cell(at[(h, 0.0)]["com_y0"], 4),
+             *(_cell(at[(h, m)]["velocity"] if ok(at.get((h, m))) else None) for m in TABLE_MASSES)]
+            for h in heights[::2]]
+    fig8 = [[f"{h:.4f}", *(f"{at[(h, m)]['momentum_rates']['Hdot']:.3f}" if ok(at.get((h, m))) else "-"
+                           for m in TABLE_MASSES)] for h in heights[::4]]
+    results = [{"condition": {"mass": p["mass"]}, "success": p["success"], "com_y": p["com_y0"],
+                "velocity": p["velocity"]} for p in points]
+    curve = mass_curve(results, COM_Y_SAMPLE)
+    critical = critical_mass(curve)
+    title = f"step length {step_length:.4f} m"
+    return [f"#### Fig. 6: BSB velocity (m/s) vs hip height, {title} (forward)", "",
+            *_table(["hip height (m)", "CoM Y at 0 kg (m)", *(f"{m} kg" for m in TABLE_MASSES)], fig6), "",
+            f"Fig. 7 (BSB at CoM Y = {COM_Y_SAMPLE} m from each mass's polynomial fit over CoM height): "
+            + ", ".join(f"{c['mass']} kg: {c['velocity']:.3f}" for c in curve), "",
+            f"**Critical mass at CoM Y = {COM_Y_SAMPLE} m, {title}: "
+            + ("none" if critical is None else f"{critical:.3f} kg") + "**", "",
+            f"#### Fig. 8: angular momentum rate at onset Hdot_c(0) (N m) vs hip height, {title}", "",
+            *_table(["hip height (m)", *(f"{m} kg" for m in TABLE_MASSES)], fig8), ""]
+
+
+def basin_table(store: Store) -> list[str]:
+    """Fig. 9: both boundaries of the basin for each basin mass."""
+    columns, com_x = {}, set()
+    for mass in BASIN_MASSES:
+        for direction in ("backward", "forward"):
+            pts = store.points("op3", {"mass": mass, "hip_height": 0.19, "step_length": 0.0, "direction": direction,
+                                       "masses": "paper"}, order_by="com_x", axes=("com_x",))
+            columns[(mass, direction)] = {round(p["com_x"], 4): p for p in pts if p["com_x"] is not None}
+            com_x |= set(columns[(mass, direction)])
+    rows = [[f"{x:+.4f}", *(_cell(c[x]["velocity"] if x in c and c[x]["success"] else None) for c in columns.values())]
+            for x in sorted(com_x)]
+    return ["#### Fig. 9: basin at hip height 0.19 m, step length 0 (m/s)", "",
+            *_table(["CoM X (m)", *(f"{m} kg {d}" for m, d in columns)], rows), ""]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--db", default=str(paths.shipped_db()))
+    args = parser.parse_args()
+    store = Store(args.db, readonly=True)
+    lines = [line for sl in STEP_LENGTHS for line in height_tables(store, sl)] + basin_table(store)
+    statuses = Counter(r[0] for r in store.db.execute(
+        "SELECT status FROM results WHERE model = 'op3' AND settings_hash = ?", [store.settings("op3")[1]]))
+    solved = store.db.execute("SELECT count(*) FROM results WHERE model = 'op3' AND settings_hash = ? AND success = 1",
+                              [store.settings("op3")[1]]).fetchone()[0]
+    lines.append(f"{sum(statuses.values())} OP3 NLPs, {solved} solved; statuses: {dict(statuses.most_common())}")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
