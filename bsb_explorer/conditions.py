@@ -10,13 +10,26 @@ import hashlib
 import json
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 from .models import op3_files
 
 Direction = Literal["forward", "backward"]
 Mass = Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, description="object mass, kg")]
 Scale = Annotated[float, Field(ge=0.1, le=3.0, allow_inf_nan=False)]
+
+
+def _registered(masses: str) -> str:
+    if masses.startswith("file-") and not op3_files.is_registered(masses):
+        raise ValueError(f"{masses} is not a registered description here: pass its file with --urdf PATH")
+    return masses
+
+
+# A type rather than a model validator, so the API's query models derived from the field check it too.
+Description = Annotated[str, Field(pattern=r"^(paper|urdf|file-[0-9a-f]{16})$",
+                                   description="the OP3 description: the project's with the paper's masses or "
+                                               "the ROBOTIS URDF's, or a file registered with --urdf"),
+                        AfterValidator(_registered)]
 
 
 class _Condition(BaseModel):
@@ -49,16 +62,7 @@ class Op3Condition(_Condition):
         Field(ge=-0.07, le=0.2, allow_inf_nan=False, description="initial CoM X, m; default BoS centre"),
     ] = None
     direction: Direction = "forward"
-    masses: Annotated[str, Field(pattern=r"^(paper|urdf|file-[0-9a-f]{16})$",
-                                 description="the description: the project's OP3 with the paper's masses "
-                                             "or the ROBOTIS URDF's, or a file registered with --urdf")] = "paper"
-
-    @field_validator("masses")
-    @classmethod
-    def _registered(cls, masses: str) -> str:
-        if masses.startswith("file-") and not op3_files.is_registered(masses):
-            raise ValueError(f"{masses} is not a registered description here: pass its file with --urdf PATH")
-        return masses
+    masses: Description = "paper"
 
 
 class LiftingCondition(_Condition):
