@@ -8,6 +8,7 @@ Run: python benchmarks/page.py [--repeats 5] [--moves 30]
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 from pathlib import Path
 
@@ -15,25 +16,29 @@ import numpy as np
 
 from bsb_explorer import livepage
 
+# Resolves once what the page drew has been painted: the next animation frame runs before that
+# frame's style, layout and paint, a task queued from it runs after them.
+PAINTED = "() => new Promise((painted) => requestAnimationFrame(() => setTimeout(painted)))"
+
 # One slider move measured in the page: from the input event to the redraw having been painted
-# (the page's bsb:rendered event, then one animation frame).
-MOVE = """async ([id, value]) => {
+# (the page's bsb:rendered event, then PAINTED).
+MOVE = f"""async ([id, value]) => {{
   const el = document.getElementById(id);
-  const drawn = new Promise((done) => document.addEventListener('bsb:rendered', (e) => done(e.detail), { once: true }));
+  const drawn = new Promise((done) => document.addEventListener('bsb:rendered', (e) => done(e.detail), {{ once: true }}));
   const t0 = performance.now();
   el.value = value;
-  el.dispatchEvent(new Event('input', { bubbles: true }));
+  el.dispatchEvent(new Event('input', {{ bubbles: true }}));
   const detail = await drawn;
-  await new Promise((painted) => requestAnimationFrame(() => painted()));
-  return { ms: performance.now() - t0, drawn: detail.drawn };
-}"""
+  await ({PAINTED})();
+  return {{ ms: performance.now() - t0, drawn: detail.drawn }};
+}}"""
 
-# Time from the start of navigation to every panel drawn, and the share spent before app.js ran.
-FIRST_RENDER = """() => new Promise((resolve) => {
-  const report = () => resolve({ ready: performance.now(),
-    script: performance.getEntriesByType('resource').find((e) => e.name.endsWith('/app.js'))?.responseEnd ?? null });
-  if (document.body.dataset.ready === '1') report(); else document.addEventListener('bsb:ready', report, { once: true });
-})"""
+# Time from the start of navigation to every panel drawn and painted.
+FIRST_RENDER = f"""async () => {{
+  if (document.body.dataset.ready !== '1') await new Promise((ready) => document.addEventListener('bsb:ready', ready, {{ once: true }}));
+  await ({PAINTED})();
+  return performance.now();
+}}"""
 
 
 def describe(name: str, values: list[float], unit: str = "ms") -> None:
@@ -42,14 +47,19 @@ def describe(name: str, values: list[float], unit: str = "ms") -> None:
           f"  max {v.max():7.1f} {unit}")
 
 
-def first_renders(browser, url: str, repeats: int) -> list[float]:
+def first_renders(browser, url: str, repeats: int, viewer: bool) -> tuple[list[float], list[float]]:
+    """Times of the warm first render and, with `viewer`, of the 3D view's canvas appearing after it
+    (the page loads the view once the panels are drawn), both from the start of navigation."""
     page, _ = livepage.open_page(browser, url)  # cold: fills the browser's and the server's caches
-    times = []
+    panels, views = [], []
     for _ in range(repeats):
         page.reload()
-        times.append(page.evaluate(FIRST_RENDER)["ready"])
+        panels.append(page.evaluate(FIRST_RENDER))
+        if viewer:
+            page.frame_locator("#viewer_frame").locator("canvas").first.wait_for(timeout=60_000)
+            views.append(page.evaluate("performance.now()"))
     page.close()
-    return times
+    return panels, views
 
 
 def slider_moves(page, input_id: str, values: list[float]) -> tuple[list[float], list[int]]:
@@ -72,12 +82,16 @@ def main() -> None:
             # Headless Chromium draws the 3D view with SwiftShader, on the CPU the charts use too, so the
             # page is timed with the view and without it (a GPU takes that load off in a real browser).
             for label, query in (("3D view on", ""), ("3D view off", "?show_viewer=0")):
-                print(f"-- {label}")
-                measure(browser, live.url + "/" + query, args.repeats, args.moves)
+                # The machine may be shared: the load average tells how far the figures can be compared.
+                print(f"-- {label}, load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
+                measure(browser, live.url + "/" + query, args.repeats, args.moves, viewer=not query)
 
 
-def measure(browser, url: str, repeats: int, moves: int) -> None:
-    describe("first render, every panel, warm (reload)", first_renders(browser, url, repeats))
+def measure(browser, url: str, repeats: int, moves: int, viewer: bool) -> None:
+    panels, views = first_renders(browser, url, repeats, viewer)
+    describe("first render, every panel, warm (reload)", panels)
+    if views:
+        describe("3D view canvas shown (loads after the panels)", views)
     page, errors = livepage.open_page(browser, url)
     masses = [round(0.6 + 0.05 * (i % 20), 2) for i in range(moves)]
     slider_moves(page, "mass", masses[:20])  # the first visit of each mass fetches its motion

@@ -285,7 +285,9 @@ async function loadData(s) {
 /* ---------------------------------------------------------------- figure building blocks */
 const BASE_LAYOUT = {
   font: { family: "Inter, system-ui, -apple-system, Segoe UI, sans-serif", size: 12, color: "#24292f" },
-  margin: { l: 62, r: 14, t: 44, b: 48 },
+  // Margins that already hold the tick labels, axis titles and legends: automargin stays as a safety
+  // net, but where it has to grow a margin it draws the whole chart a second time.
+  margin: { l: 68, r: 14, t: 44, b: 54 },
   paper_bgcolor: "#fff",
   plot_bgcolor: "#fff",
   hovermode: "closest",
@@ -293,7 +295,10 @@ const BASE_LAYOUT = {
   legend: { font: { size: 11 }, bgcolor: "rgba(255,255,255,0.85)", bordercolor: "#e1e4e8", borderwidth: 1 },
   title: { x: 0.01, xanchor: "left", font: { size: 14 } },
 };
-const AXIS = { gridcolor: "#eef0f3", zerolinecolor: "#c9ced6", linecolor: "#c9ced6", ticks: "outside", automargin: true };
+// Tick labels may overflow the chart's div ("allow"): automargin keeps them inside anyway, and the
+// default check measures every label, a forced layout each, which took a fifth of the first render.
+const AXIS = { gridcolor: "#eef0f3", zerolinecolor: "#c9ced6", linecolor: "#c9ced6", ticks: "outside", automargin: true,
+  ticklabeloverflow: "allow" };
 const axis = (title, extra = {}) => ({ ...AXIS, title: { text: title, standoff: 6 }, ...extra });
 /** A horizontal legend under the x axis title, so it never hides the curves. */
 const LEGEND_BELOW = { ...BASE_LAYOUT.legend, orientation: "h", x: 0, xanchor: "left", y: -0.2, yanchor: "top", borderwidth: 0,
@@ -306,6 +311,26 @@ function layout(title, extra = {}) {
 /** A vertical marker line at x across the plot (paper coordinates in y). */
 const vline = (x, color = COLORS.selected, dash = "dot", xref = "x") => ({
   type: "line", xref, yref: "paper", x0: x, x1: x, y0: 0, y1: 1, line: { color, width: 1.2, dash },
+});
+
+/* Marks: what follows the selection within unchanged data (the selected point, the selected mass, the
+ * selected curve). They are the last `marks` traces of a figure, so that a slider move only moves them
+ * (moveMarks): plotly replots a whole chart for any edit of a shape, and a chart takes 20-60 ms to
+ * replot. Plotly.animate clears what it is given no trace of: whole subplots, and traces of other
+ * types than those given. So a chart with several subplots has a mark in each, and moveMarks hands
+ * over the traces that are not scatter traces. */
+
+/** [min, max] of values, or nulls (nothing drawn) when there are none. */
+function extent(values) {
+  const v = values.filter((x) => x !== null && x !== undefined && Number.isFinite(x));
+  return v.length ? [Math.min(...v), Math.max(...v)] : [null, null];
+}
+
+/** The selected mass as a dotted line over the plotted values of one y axis; spanning the data, not
+ * the axis, it leaves the axis range as it is. No hover: a drawing aid, not data (see shownData). */
+const massLine = (x, [y0, y1], yaxis = "y") => ({
+  type: "scatter", mode: "lines", x: [x, x], y: [y0, y1], yaxis, showlegend: false, hoverinfo: "skip",
+  line: { color: COLORS.selected, width: 1.2, dash: "dot" },
 });
 
 function emptyFigure(title, message) {
@@ -384,9 +409,10 @@ function fig4(d, family) {
     traces.push({ type: "scatter", mode: "lines", name: "m<sub>trans</sub>, eq. 10", x: [null], y: [null],
       line: { color: "#555", dash: "dash", width: 1.2 }, hoverinfo: "skip" });
   }
-  shapes.push(selectedMark(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass)?.velocity));
+  traces.push(selectedPoint(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass)?.velocity));
   return {
     data: traces,
+    marks: 1,
     layout: layout(title, {
       xaxis: axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" }),
       yaxis: axis(bsbAxisTitle(s.direction)),
@@ -397,15 +423,16 @@ function fig4(d, family) {
   };
 }
 
-/** The selected point as a layout shape sized in pixels: a diamond on its curve, or a cross on the
- * axis where it is infeasible or not stored. A shape, not a trace, so moving it redraws nothing else. */
-function selectedMark(mass, velocity) {
+/** The selected point, a mark: a diamond on its curve, or a cross on the axis where it is infeasible
+ * or not stored. */
+function selectedPoint(mass, velocity) {
   const ok = velocity !== null && velocity !== undefined;
   return {
-    type: "path", name: "selected", showlegend: true, xref: "x", yref: "y", xsizemode: "pixel", ysizemode: "pixel",
-    xanchor: mass, yanchor: ok ? velocity : 0,
-    path: ok ? "M 0 -8 L 8 0 L 0 8 L -8 0 Z" : "M -6 -6 L 6 6 M -6 6 L 6 -6",
-    fillcolor: ok ? COLORS.selected : "rgba(0,0,0,0)", line: { color: ok ? "#fff" : COLORS.selected, width: ok ? 1.5 : 2.5 },
+    type: "scatter", mode: "markers", name: "selected", x: [mass], y: [ok ? velocity : 0],
+    marker: ok ? { symbol: "diamond", size: 15, color: COLORS.selected, line: { color: "#fff", width: 1.5 } }
+      : { symbol: "x-thin-open", size: 12, color: COLORS.selected, line: { color: COLORS.selected, width: 2.5 } },
+    hovertemplate: ok ? "selected: m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s<extra></extra>"
+      : "selected: m<sub>object</sub> %{x:.2f} kg<br>no feasible motion stored<extra></extra>",
   };
 }
 
@@ -427,6 +454,8 @@ function fig5(d) {
   const byTorque = s.family === "torque";
   const color = rampOf(members.map((c) => (byTorque ? c.ts : c.bs)));
   const traces = [];
+  const hdot = [];
+  const ldot = [];
   for (const m of members) {
     const pts = m.curve.points.filter((p) => p.success && p.momentum_rates);
     const isSel = sameValue(m.ts, s.torque_scale) && sameValue(m.bs, s.bos_scale);
@@ -434,21 +463,26 @@ function fig5(d) {
     const name = byTorque ? `τ<sub>UB</sub> ${fmt(m.ts)}·τ<sub>ref</sub>` : `BoS ${fmt(m.bs)}·BoS<sub>ref</sub>`;
     const common = { type: "scatter", mode: "lines", name, legendgroup: name, line: { color: c, width: isSel ? 3 : 1.6 },
       x: pts.map((p) => p.mass), customdata: pts.map(() => [m.ts, m.bs]) };
-    traces.push({ ...common, y: pts.map((p) => p.momentum_rates.Hdot), yaxis: "y",
+    const h = pts.map((p) => p.momentum_rates.Hdot);
+    const l = pts.map((p) => p.momentum_rates.Ldot_x);
+    hdot.push(...h);
+    ldot.push(...l);
+    traces.push({ ...common, y: h, yaxis: "y",
       hovertemplate: "m %{x:.2f} kg<br>dH<sub>c</sub>/dt %{y:.3f} N·m<extra>%{fullData.name}</extra>" });
-    traces.push({ ...common, y: pts.map((p) => p.momentum_rates.Ldot_x), yaxis: "y2", showlegend: false,
+    traces.push({ ...common, y: l, yaxis: "y2", showlegend: false,
       hovertemplate: "m %{x:.2f} kg<br>dL<sub>x</sub>/dt %{y:.3f} N<extra>%{fullData.name}</extra>" });
   }
+  traces.push(massLine(s.mass, extent(hdot)), massLine(s.mass, extent(ldot), "y2"));
   return {
     data: traces,
+    marks: 2,
     layout: layout(title, {
       grid: { rows: 2, columns: 1, roworder: "top to bottom" },
       xaxis: axis("object mass m<sub>object</sub> (kg)", { anchor: "y2", rangemode: "tozero" }),
       yaxis: axis("dH<sub>c</sub>/dt(0) (N·m)", { domain: [0.54, 1] }),
       yaxis2: axis("dL<sub>x</sub>/dt(0) (N)", { domain: [0, 0.44] }),
-      shapes: [vline(s.mass)],
       legend: LEGEND_BELOW,
-      margin: { ...BASE_LAYOUT.margin, b: 96 },
+      margin: { ...BASE_LAYOUT.margin, b: 118 },
     }),
   };
 }
@@ -481,15 +515,16 @@ function bands(d) {
     x: analytic.map((a) => a.x), y: analytic.map((a) => a.y),
     marker: { symbol: "line-ns-open", size: 18, color: "#111", line: { width: 2 } },
     hovertemplate: "analytic transition %{x:.3f} kg<extra>%{y}</extra>" });
+  shown.push(massLine(s.mass, [rows[0], rows[rows.length - 1]]));
   return {
     data: shown,
+    marks: 1,
     layout: layout(title, {
       barmode: "overlay", bargap: 0.25,
       xaxis: axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" }),
       yaxis: axis("", { type: "category", categoryorder: "array", categoryarray: rows, gridcolor: "rgba(0,0,0,0)" }),
-      shapes: [vline(s.mass)],
       legend: LEGEND_BELOW,
-      margin: { ...BASE_LAYOUT.margin, b: 96 },
+      margin: { ...BASE_LAYOUT.margin, l: 106, b: 110 },
     }),
   };
 }
@@ -528,7 +563,7 @@ function motion(d) {
       yaxis: axis("value / its bound (–)", { range: [-1.15, 1.15] }),
       shapes: [limit(1), limit(-1)],
       legend: LEGEND_BELOW,
-      margin: { ...BASE_LAYOUT.margin, b: 96 },
+      margin: { ...BASE_LAYOUT.margin, r: 26, b: 102 },
     }),
   };
 }
@@ -568,21 +603,24 @@ function op3HeightFigure(d, title, yTitle, value, withOverlays) {
   const color = rampOf(o.masses);
   const traces = [];
   const n = o.stepLengths.length;
+  const axesOf = (k) => ({ x: k ? `x${k + 1}` : "x", y: k ? `y${k + 1}` : "y" });
+  /** The curve of the i-th mass for step length k: thin, or drawn over them when it is the selected mass. */
+  const curveTrace = (k, i, selected) => {
+    const sl = o.stepLengths[k];
+    const m = o.masses[i];
+    const pts = o.curves[sl][i].points.filter((p) => p.success !== false && value(p) !== null && value(p) !== undefined);
+    return {
+      type: "scatter", mode: "lines+markers", name: `${selected ? "selected: " : ""}${fmt(m, 1)} kg`, showlegend: false,
+      x: pts.map((p) => p.com_y), y: pts.map(value), xaxis: axesOf(k).x, yaxis: axesOf(k).y,
+      customdata: pts.map((p) => [m, p.hip_height, sl]),
+      line: { color: color(m), width: selected ? 3.2 : 1.3 }, marker: { size: selected ? 5 : 2.5, color: color(m) },
+      opacity: selected ? 1 : 0.75,
+      hovertemplate: `m<sub>object</sub> ${fmt(m, 2)} kg<br>CoM Y %{x:.3f} m<br>%{y:.3f}<br>hip %{customdata[1]:.4f} m<extra>${slLabel(sl)}</extra>`,
+    };
+  };
   o.stepLengths.forEach((sl, k) => {
-    const ids = { x: k ? `x${k + 1}` : "x", y: k ? `y${k + 1}` : "y" };
-    o.curves[sl].forEach((curve, i) => {
-      const m = o.masses[i];
-      const isSel = sameValue(m, o.mass);
-      const pts = curve.points.filter((p) => p.success !== false && value(p) !== null && value(p) !== undefined);
-      traces.push({
-        type: "scatter", mode: "lines+markers", name: `${fmt(m, 1)} kg`, showlegend: false,
-        x: pts.map((p) => p.com_y), y: pts.map(value), xaxis: ids.x, yaxis: ids.y,
-        customdata: pts.map((p) => [m, p.hip_height, sl]),
-        line: { color: color(m), width: isSel ? 3.2 : 1.3 }, marker: { size: isSel ? 5 : 2.5, color: color(m) },
-        opacity: isSel ? 1 : 0.75,
-        hovertemplate: `m<sub>object</sub> ${fmt(m, 2)} kg<br>CoM Y %{x:.3f} m<br>%{y:.3f}<br>hip %{customdata[1]:.4f} m<extra>${slLabel(sl)}</extra>`,
-      });
-    });
+    const ids = axesOf(k);
+    o.masses.forEach((_, i) => traces.push(curveTrace(k, i, false)));
     if (withOverlays) {
       const zs = o.curves[sl][0].points.map((p) => p.com_y).sort((a, b) => a - b);
       traces.push(...heightOverlays(s, sl, zs, ids));
@@ -592,6 +630,9 @@ function op3HeightFigure(d, title, yTitle, value, withOverlays) {
   traces.push({ type: "scatter", mode: "markers", x: [null], y: [null], showlegend: false, hoverinfo: "skip",
     marker: { color: o.masses, cmin: Math.min(...o.masses), cmax: Math.max(...o.masses), colorscale: RAMP_SCALE, showscale: true,
       colorbar: { title: { text: "m<sub>object</sub> (kg)", side: "right" }, thickness: 12, len: 0.9, x: 1.01 } } });
+  // Marks: the selected mass's curve in each subplot.
+  const selected = o.masses.indexOf(o.mass);
+  if (selected >= 0) o.stepLengths.forEach((_, k) => traces.push(curveTrace(k, selected, true)));
   const extra = { grid: { rows: 1, columns: n, pattern: "independent" }, annotations: [] };
   o.stepLengths.forEach((sl, k) => {
     const suffix = k ? String(k + 1) : "";
@@ -600,7 +641,8 @@ function op3HeightFigure(d, title, yTitle, value, withOverlays) {
     extra.annotations.push({ text: slLabel(sl), showarrow: false, xref: `x${suffix} domain`, yref: `y${suffix} domain`,
       x: 0.02, y: 1.0, xanchor: "left", yanchor: "bottom", font: { size: 11, color: "#57606a" } });
   });
-  return { data: traces, layout: layout(title, { ...extra, legend: { ...BASE_LAYOUT.legend, x: 0.5, xanchor: "right", y: 0.99 } }) };
+  return { data: traces, marks: selected >= 0 ? n : 0, layout: layout(title, { ...extra, legend: { ...BASE_LAYOUT.legend, x: 0.5, xanchor: "right", y: 0.99 },
+    margin: { ...BASE_LAYOUT.margin, r: 100 } }) };
 }
 
 const fig6 = (d) => op3HeightFigure(d, "Fig. 6 · OP3 BSB vs CoM height for each object mass",
@@ -633,12 +675,13 @@ function fig7(d) {
   traces.push({ type: "scatter", mode: "markers", name: "critical mass", x: crit.x, y: crit.y, text: crit.text,
     marker: { symbol: "circle-open", size: 11, color: "#111", line: { width: 2 } },
     hovertemplate: "critical mass %{x:.2f} kg<br>%{text}<extra></extra>" });
+  traces.push(massLine(o.mass, extent(traces.flatMap((t) => t.y))));
   return {
     data: traces,
+    marks: 1,
     layout: layout(title, {
       xaxis: axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" }),
       yaxis: axis(bsbAxisTitle(s.direction)),
-      shapes: [vline(o.mass)],
       legend: { ...BASE_LAYOUT.legend, x: 0.99, xanchor: "right", y: 0.99 },
     }),
   };
@@ -795,7 +838,7 @@ function fig11(d) {
 
 /* ---------------------------------------------------------------- rendering */
 /** Panels: element id, section toggle, figure function, what its data depends on (a change redraws
- * the chart) and what only its marks depend on (a change moves layout shapes, which is far cheaper). */
+ * the chart) and what only its marks depend on (a change moves the marks alone, which is far cheaper). */
 const keys = (...names) => (d) => names.map((k) => d.state[k]);
 const REDUCED = ["torque_scale", "bos_scale", "direction", "all_curves"];
 const OVERLAYS = ["overlay_lipm", "overlay_cop", "cop_margin"];
@@ -806,11 +849,11 @@ const PANELS = [
   { id: "fig5", section: "show_reduced", fig: fig5, data: keys(...REDUCED, "family"), marks: keys("mass") },
   { id: "bands", section: "show_reduced", fig: bands, data: keys(...REDUCED, "family"), marks: keys("mass") },
   { id: "motion", section: "show_reduced", fig: motion, data: keys(...REDUCED, "mass") },
-  { id: "fig6", section: "show_op3", fig: fig6, data: (d) => [op3Mass(d), ...keys("direction", ...OVERLAYS)(d)] },
+  { id: "fig6", section: "show_op3", fig: fig6, data: keys("direction", ...OVERLAYS), marks: op3Mass },
   { id: "fig7", section: "show_op3", fig: fig7, data: keys("direction", "com_y"), marks: op3Mass },
   { id: "fig9", section: "show_op3", fig: fig9,
     data: (d) => [op3Mass(d), clicked.basin, ...keys("hip_height", "step_length", "direction", ...OVERLAYS)(d)] },
-  { id: "fig8", section: "show_op3", fig: fig8, data: (d) => [op3Mass(d), d.state.direction] },
+  { id: "fig8", section: "show_op3", fig: fig8, data: keys("direction"), marks: op3Mass },
   { id: "fig10", section: "show_lifting", fig: fig10, data: keys(...OVERLAYS) },
   { id: "fig13", section: "show_lifting", fig: fig13, data: () => [] },
   { id: "fig11", section: "show_lifting", fig: fig11, data: () => [] },
@@ -819,17 +862,30 @@ const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemo
   toImageButtonOptions: { format: "png", scale: 2 } };
 const drawnWith = new Map(); // panel id -> {data, marks} signatures it was drawn from
 
-/** The relayout that turns one list of shapes into another: attribute by attribute where the lists
- * match in length, because plotly redraws only the shapes then, while a new list re-plots the chart. */
-function shapeEdits(before, after) {
-  if (before.length !== after.length) return { shapes: after };
-  const edits = {};
-  after.forEach((shape, i) => {
-    for (const [k, v] of Object.entries(shape)) {
-      if (JSON.stringify(before[i][k]) !== JSON.stringify(v)) edits[`shapes[${i}].${k}`] = v;
-    }
-  });
-  return edits;
+// An animation of no duration that redraws only the traces it is given: no axes, legend or margins.
+const MOVE_NOW = { mode: "immediate", transition: { duration: 0 }, frame: { duration: 0, redraw: false } };
+
+/** Whether fig's marks lie within the axis ranges the chart is drawn with (plotly's axis objects, as
+ * Fig. 9's clicks use them): a mark beyond them takes a redraw, which ranges the axes over it. */
+function marksInside(id, fig) {
+  const L = $(id)._fullLayout;
+  const inside = (ax, values) => {
+    const [lo, hi] = ax.range.map(ax.r2l).sort((a, b) => a - b);
+    return values.every((v) => v === null || (ax.d2l(v) >= lo && ax.d2l(v) <= hi));
+  };
+  return fig.data.slice(fig.data.length - fig.marks).every((t) => inside(L[`xaxis${(t.xaxis ?? "x").slice(1)}`], t.x)
+    && inside(L[`yaxis${(t.yaxis ?? "y").slice(1)}`], t.y));
+}
+
+/** Bring a drawn chart's marks (its last fig.marks traces, see "Marks") to those of `fig`. The marks
+ * are scatter traces; the traces of other types (the bars of "bands") go along unchanged. */
+function moveMarks(id, fig) {
+  const gd = $(id);
+  const first = fig.data.length - fig.marks;
+  const traces = fig.data.flatMap((t, i) => (i >= first || t.type !== "scatter" ? [i] : []));
+  // The marks are drawn when the transition ends; the animation's promise waits one more frame.
+  const moved = new Promise((done) => gd.once("plotly_transitioned", done));
+  return Promise.race([moved, Plotly.animate(gd, { data: traces.map((i) => fig.data[i]), traces }, MOVE_NOW)]);
 }
 
 async function render(d) {
@@ -842,9 +898,12 @@ async function render(d) {
     if (prev && prev.data === sig.data && prev.marks === sig.marks) continue;
     const fig = panel.fig(d);
     drawnWith.set(panel.id, sig);
-    if (prev && prev.data === sig.data) {
-      draws.push(Plotly.relayout(panel.id, shapeEdits($(panel.id).layout.shapes ?? [], fig.layout.shapes ?? [])));
-      continue;
+    if (prev?.data === sig.data) {
+      if (!fig.marks) continue;
+      if (marksInside(panel.id, fig)) {
+        draws.push(moveMarks(panel.id, fig));
+        continue;
+      }
     }
     draws.push(Plotly.react(panel.id, fig.data, fig.layout, PLOT_CONFIG).then((gd) => {
       // Plotly adds its event API to a div on the first draw, so handlers are bound then.
@@ -861,7 +920,7 @@ function showSections(s) {
   $("sec_lifting").hidden = !s.show_lifting;
   $("viewer_panel").hidden = !s.show_viewer || !viewerInfo;
   // A hidden 3D view is unloaded, so its WebGL loop stops costing the page.
-  const src = viewerInfo && s.show_viewer ? viewerUrl() : "about:blank";
+  const src = viewerInfo && s.show_viewer && viewerMayLoad ? viewerUrl() : "about:blank";
   if ($("viewer_frame").src !== src) $("viewer_frame").src = src;
   // OP3 inputs mean nothing until OP3 results are stored.
   for (const id of ["step_length", "hip_height", "com_y"]) {
@@ -1008,6 +1067,10 @@ function drawJobs() {
 
 /* ---------------------------------------------------------------- 3D view */
 let viewerInfo = null;
+// The 3D view starts loading once every panel is drawn: viser's start (its scripts, and WebGL shaders
+// compiled on the CPU where there is no GPU) shares the page's main thread and held the charts back by
+// seconds. Its panel keeps its place meanwhile.
+let viewerMayLoad = false;
 
 async function selectMotion(model, condition) {
   if (!viewerInfo) return;
@@ -1109,17 +1172,12 @@ function shownData() {
     if (!s[panel.section] || !gd.data || gd.closest("[hidden]")) continue;
     const L = gd.layout;
     const text = (t) => (typeof t === "string" ? t : t?.text ?? "").replace(/<[^>]+>/g, "");
-    const series = gd.data.filter((t) => t.x && t.y).map((t) => {
+    // Traces without hover are drawing aids (the selected-mass lines, legend and colour bar stand-ins).
+    const series = gd.data.filter((t) => t.x && t.y && t.hoverinfo !== "skip").map((t) => {
       const xa = L[`xaxis${(t.xaxis ?? "x").slice(1)}`] ?? L.xaxis;
       const ya = L[`yaxis${(t.yaxis ?? "y").slice(1)}`] ?? L.yaxis;
       return { name: text(t.name), x_label: text(xa?.title), y_label: text(ya?.title), x: Array.from(t.x), y: Array.from(t.y) };
     });
-    // Named marks drawn as shapes (the selected point) are shown data too.
-    for (const sh of L.shapes ?? []) {
-      if (sh.name && sh.xanchor !== undefined) {
-        series.push({ name: sh.name, x_label: text(L.xaxis?.title), y_label: text(L.yaxis?.title), x: [sh.xanchor], y: [sh.yanchor] });
-      }
-    }
     panels.push({ id: panel.id, title: text(L.title), series });
   }
   return { state: s, url: location.href, panels };
@@ -1149,6 +1207,8 @@ function download(format) {
 
 /* ---------------------------------------------------------------- start */
 async function start() {
+  // A reload gives the frame back the address it last showed, at once; it waits like a first visit.
+  $("viewer_frame").src = "about:blank";
   applyUrl();
   bindInputs();
   try {
@@ -1164,6 +1224,8 @@ async function start() {
   applyUrl(); // the ranges are known now, so values from a link are no longer clamped to the defaults
   bindBasinClicks();
   await update();
+  viewerMayLoad = true;
+  showSections(readState());
   queueIfMissing();
   selectReduced();
   document.body.dataset.ready = "1";

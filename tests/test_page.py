@@ -63,9 +63,17 @@ def trace(page, panel: str, name: str) -> dict:
 
 
 def selected_mark(page, panel: str) -> dict:
-    """The selected point of a Fig. 4 panel, a named layout shape anchored at (mass, velocity)."""
-    return page.evaluate("(id) => { const s = document.getElementById(id).layout.shapes.find((s) => s.name === 'selected');"
-                         " return {x: s.xanchor, y: s.yanchor}; }", panel)
+    """The selected point of a Fig. 4 panel, a one-point trace at (mass, velocity)."""
+    t = trace(page, panel, "selected")
+    return {"x": t["x"][0], "y": t["y"][0]}
+
+
+def undrawn_traces(page) -> dict:
+    """Panels whose SVG lacks some of their traces: a slider move animates a few traces of a chart,
+    and plotly clears those it is not given in some layouts (see moveMarks in static/app.js)."""
+    return page.evaluate("""(ids) => Object.fromEntries(ids.map((id) => document.getElementById(id))
+        .filter((gd) => gd.data && gd.querySelectorAll('g.trace').length !== gd.data.length)
+        .map((gd) => [gd.id, [gd.querySelectorAll('g.trace').length, gd.data.length]]))""", ALL_PANELS)
 
 
 def test_every_stored_panel_is_drawn_with_labelled_axes(page):
@@ -98,12 +106,13 @@ def test_mass_slider_moves_the_marker_and_the_plotted_motion(page, live, browser
     motion = page.evaluate("document.getElementById('motion').data[0].y.slice()")
     press(page, "mass", "ArrowRight", times=4)  # 0.05 kg a step
     # Each key press redraws; wait for the redraw of the last one.
-    page.wait_for_function("(x) => Math.abs(document.getElementById('fig4_torque').layout.shapes"
-                           ".find((s) => s.name === 'selected').xanchor - x) < 1e-6", arg=marker["x"] + 0.2)
+    page.wait_for_function("(x) => Math.abs(document.getElementById('fig4_torque').data"
+                           ".find((t) => t.name === 'selected').x[0] - x) < 1e-6", arg=marker["x"] + 0.2)
     moved = selected_mark(page, "fig4_torque")
     assert moved["x"] == pytest.approx(marker["x"] + 0.2)
     assert moved["y"] != marker["y"]
     assert page.evaluate("document.getElementById('motion').data[0].y.slice()") != motion
+    assert undrawn_traces(page) == {}
     page.wait_for_url("**mass=0.8**", timeout=5_000)
     # Releasing the slider selects that motion in the 3D view.
     deadline = time.monotonic() + 10
