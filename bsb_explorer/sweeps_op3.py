@@ -9,6 +9,7 @@ sweep resumes where it stopped. Progress is a tqdm bar on stderr.
 
 from __future__ import annotations
 
+import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
@@ -72,7 +73,9 @@ def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], No
         for chain in todo:
             collect(solve_chain(chain))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # Fresh interpreters (forkserver), not forks of this process: a fork of a process that has
+        # solved runs its NLPs markedly slower (see docs/BENCHMARKS.md).
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver")) as pool:
             for future in as_completed([pool.submit(solve_chain, chain) for chain in todo]):
                 collect(future.result())
     bar.close()
