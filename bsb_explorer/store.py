@@ -538,11 +538,22 @@ class Store:
         return rows
 
     def counts(self) -> dict:
-        """Stored results per model and jobs per state."""
-        results = dict(self.db.execute("SELECT model, count(*) FROM results GROUP BY model").fetchall())
-        curves = dict(self.db.execute("SELECT model, count(*) FROM curves GROUP BY model").fetchall())
+        """Results and curves per model under the current solver settings (what the routes serve),
+        and jobs per state."""
+        results, curves = self._current_counts("results"), self._current_counts("curves")
         jobs = dict(self.db.execute("SELECT state, count(*) FROM jobs GROUP BY state").fetchall())
         return {"results": results, "curves": curves, "jobs": {s: jobs.get(s, 0) for s in JOB_STATES}}
+
+    def _current_counts(self, table: str) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for model, digest, n in self.db.execute(
+                f"SELECT model, settings_hash, count(*) FROM {table} GROUP BY model, settings_hash").fetchall():
+            try:
+                if digest == self.settings(model)[1]:
+                    out[model] = n
+            except (KeyError, ModelUnavailable):  # a model this build does not solve
+                continue
+        return out
 
     # -- response cache ---------------------------------------------------------------------------
 

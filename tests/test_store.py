@@ -146,6 +146,7 @@ def test_shipping_and_merging_into_a_user_copy(tmp_path, solved):
     shipped.submit_job("solve", "k", {})
     superseded = next(shipped.db["results"].rows) | {"key": "old", "settings_hash": "superseded"}
     shipped.db["results"].insert(superseded)
+    assert shipped.counts()["results"] == {"reduced": 3}  # what the routes serve
     shipped.finalize()
     assert shipped.db.execute("PRAGMA journal_mode").fetchone()[0] == "delete"
     assert shipped.counts()["jobs"]["queued"] == 0
