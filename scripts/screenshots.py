@@ -2,7 +2,8 @@
 shipped database, driven by headless Debian Chromium at 1400x900.
 
 Run: python scripts/screenshots.py [--out docs]
-Writes page.png (the first screen), page_full.png (the whole page) and viewer.png (the 3D view).
+Writes page.png (the first screen), page_full.png (the whole page), viewer.png (the 3D view), and
+op3_figures.png and lifting_figures.png (the OP3 and lifting panels, for docs/RESULTS.md).
 """
 
 from __future__ import annotations
@@ -37,7 +38,15 @@ def main() -> None:
             page.screenshot(path=args.out / "page.png")
             page.screenshot(path=args.out / "page_full.png", full_page=True)
             page.locator("#viewer_panel").screenshot(path=args.out / "viewer.png")
-            for name in ("page.png", "page_full.png", "viewer.png"):
+            # The paper's OP3 and lifting figures as the page draws them from the shipped results, for
+            # docs/RESULTS.md: at 0.6 kg, whose basin is stored beside the unloaded one, without the
+            # sticky top bar that would cover the top of a panel scrolled into view.
+            figures, more_errors = livepage.open_page(browser, live.url + "/?mass=0.6&show_viewer=0")
+            errors += more_errors
+            figures.add_style_tag(content=".topbar { position: static !important; }")
+            figures.locator("#op3_grid").screenshot(path=args.out / "op3_figures.png")
+            figures.locator("#lifting_grid").screenshot(path=args.out / "lifting_figures.png")
+            for name in ("page.png", "page_full.png", "viewer.png", "op3_figures.png", "lifting_figures.png"):
                 print(args.out / name)
             if errors:
                 raise SystemExit("console errors: " + "; ".join(errors))
