@@ -262,6 +262,7 @@ class Store:
         self._lock = threading.Lock()
         self._settings: dict[str, tuple[dict, str]] = {}
         self._dictionaries: dict[int, zstandard.ZstdCompressionDict] = {}
+        self._encoders: dict[str, zstandard.ZstdCompressionDict | None] = {}
         self._cache = _ResponseCache(cache_size)
         self._synced = -SYNC_S
         if readonly:
@@ -439,14 +440,18 @@ class Store:
             row = self.db.execute("SELECT data FROM dictionaries WHERE id = ?", [ident]).fetchone()
             if row is None:
                 raise LookupError(f"{self.path} lacks the zstd dictionary {ident} of a stored blob")
-            self._dictionaries[ident] = zstandard.ZstdCompressionDict(row[0])
+            self._dictionaries[ident] = blobs.load(row[0])
         return self._dictionaries[ident]
 
     def _encoding_dictionary(self, model: str) -> zstandard.ZstdCompressionDict | None:
-        """The dictionary new blobs of `model` are written with: one trained for it, if any."""
-        row = self.db.execute("SELECT id FROM dictionaries WHERE model = ? ORDER BY id LIMIT 1",
-                              [model]).fetchone()
-        return None if row is None else self._dictionary(row[0])
+        """The dictionary new blobs of `model` are written with: one trained for it, if any. Looked up
+        once per store (dictionaries change only in `finalize` and `merge_from`, which reset this);
+        a stale None elsewhere only means a zlib blob, which reads as well."""
+        if model not in self._encoders:
+            row = self.db.execute("SELECT id FROM dictionaries WHERE model = ? ORDER BY id LIMIT 1",
+                                  [model]).fetchone()
+            self._encoders[model] = None if row is None else self._dictionary(row[0])
+        return self._encoders[model]
 
     def _retrain_dictionaries(self) -> None:
         """Train one dictionary per model on its stored blobs, re-encode them all with it (at the
@@ -456,6 +461,7 @@ class Store:
         for key, model, blob in rows:
             value = _significant(orjson.loads(blobs.decode(blob, self._dictionary)), blob_digits(model))
             payloads.setdefault(model, []).append((key, _dumps(value)))
+        self._encoders.clear()
         with self._write() as db:
             db.execute("DELETE FROM dictionaries")
             for model, items in payloads.items():
@@ -694,6 +700,7 @@ class Store:
                 db.execute("UPDATE meta SET value = value + 1 WHERE key = 'generation'")
         finally:
             self.db.execute("DETACH DATABASE src")
+        self._encoders.clear()  # the source's dictionaries may be the first of a model here
         return added
 
     def finalize(self) -> None:

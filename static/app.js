@@ -355,6 +355,12 @@ function classify(p) {
 }
 
 const bsbAxisTitle = (dir) => (dir === "forward" ? "BSB: max CoM X velocity (m/s)" : "BSB: min CoM X velocity (m/s)");
+const massAxis = () => axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" });
+
+/** A chart of the BSB against the object mass whose last trace is its one selection mark. */
+function bsbVsMass(title, traces, direction, extra) {
+  return { data: traces, marks: 1, layout: layout(title, { xaxis: massAxis(), yaxis: axis(bsbAxisTitle(direction)), ...extra }) };
+}
 const scaleLabel = (c) => `τ<sub>UB</sub> ${fmt(c.ts)}·τ<sub>ref</sub>, BoS ${fmt(c.bs)}·BoS<sub>ref</sub>`;
 
 /* ---------------------------------------------------------------- reduced-order panels */
@@ -410,17 +416,7 @@ function fig4(d, family) {
       line: { color: "#555", dash: "dash", width: 1.2 }, hoverinfo: "skip" });
   }
   traces.push(selectedPoint(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass)?.velocity));
-  return {
-    data: traces,
-    marks: 1,
-    layout: layout(title, {
-      xaxis: axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" }),
-      yaxis: axis(bsbAxisTitle(s.direction)),
-      shapes,
-      legend: LEGEND_BELOW,
-      margin: { ...BASE_LAYOUT.margin, b: 110 },
-    }),
-  };
+  return bsbVsMass(title, traces, s.direction, { shapes, legend: LEGEND_BELOW, margin: { ...BASE_LAYOUT.margin, b: 110 } });
 }
 
 /** The selected point, a mark: a diamond on its curve, or a cross on the axis where it is infeasible
@@ -521,7 +517,7 @@ function bands(d) {
     marks: 1,
     layout: layout(title, {
       barmode: "overlay", bargap: 0.25,
-      xaxis: axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" }),
+      xaxis: massAxis(),
       yaxis: axis("", { type: "category", categoryorder: "array", categoryarray: rows, gridcolor: "rgba(0,0,0,0)" }),
       legend: LEGEND_BELOW,
       margin: { ...BASE_LAYOUT.margin, l: 106, b: 110 },
@@ -676,15 +672,7 @@ function fig7(d) {
     marker: { symbol: "circle-open", size: 11, color: "#111", line: { width: 2 } },
     hovertemplate: "critical mass %{x:.2f} kg<br>%{text}<extra></extra>" });
   traces.push(massLine(o.mass, extent(traces.flatMap((t) => t.y))));
-  return {
-    data: traces,
-    marks: 1,
-    layout: layout(title, {
-      xaxis: axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" }),
-      yaxis: axis(bsbAxisTitle(s.direction)),
-      legend: { ...BASE_LAYOUT.legend, x: 0.99, xanchor: "right", y: 0.99 },
-    }),
-  };
+  return bsbVsMass(title, traces, s.direction, { legend: { ...BASE_LAYOUT.legend, x: 0.99, xanchor: "right", y: 0.99 } });
 }
 
 /** A basin as one closed polygon (forward boundary out, backward boundary back) and its samples. */

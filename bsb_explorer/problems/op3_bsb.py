@@ -58,7 +58,8 @@ MUMPS's own scalings of the KKT matrix took 4-5 ms of each iteration's 11 for no
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4, "warm_start_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6,
               "warm_start_mult_bound_push": 1e-6}
 """Added for a solve started from a neighbour's primal and dual solution (continuation along a sweep):
-about half the iterations of a primal-only start, the same optimum to 1e-8 m/s (benchmarks/op3.py)."""
+a median of 60-68 iterations along a Fig. 6 chain against 93.5 from the primal solution alone, the
+same optimum to 1e-8 m/s where both reach it (benchmarks/op3.py)."""
 ALPHAS = ("alpha1", "alpha2", "alpha5")
 _FREE = [group[0] for group in op3_pose.FREE_COORDINATES]
 
@@ -87,7 +88,8 @@ def settings() -> dict:
 @dataclass
 class _Problem:
     solver: ca.Function
-    warm_solver: ca.Function  # the same NLP, started from given multipliers
+    nlp: dict  # kept for the warm-start solver, built when a continuation first needs it
+    opts: dict
     spline: UniformBSpline
     times: np.ndarray  # constraint samples; the alphas live here and are linear in between
     instant: ca.Function
@@ -100,6 +102,15 @@ class _Problem:
     step_length: float
     masses: str
     build_time_s: float
+    _warm: ca.Function | None = None
+
+    @property
+    def warm_solver(self) -> ca.Function:
+        """The same NLP with IPOPT started from given multipliers (built once, on first use: a
+        single solve never needs it, and it costs as much to build as the cold one)."""
+        if self._warm is None:
+            self._warm = ca.nlpsol("op3_bsb_warm", "ipopt", self.nlp, {**self.opts, "ipopt": {**IPOPT, **WARM_IPOPT}})
+        return self._warm
 
 
 _SOLVERS: dict[tuple[float, str], _Problem] = {}
@@ -232,14 +243,13 @@ def _build(step_length: float, masses: str) -> _Problem:
     # NaNs at trial points (a leg out of reach) are expected: IPOPT steps back from them
     opts = {"ipopt": dict(IPOPT), "print_time": False, "expand": True, "show_eval_warnings": False}
     solver = ca.nlpsol("op3_bsb", "ipopt", nlp, opts)
-    warm_solver = ca.nlpsol("op3_bsb_warm", "ipopt", nlp, {**opts, "ipopt": {**IPOPT, **WARM_IPOPT}})
 
     lbx = np.full((n, nz), -np.inf)
     ubx = np.full((n, nz), np.inf)
     for col, joint in ((head, "head_tilt"), (arm, op3.ARMS[0])):
         lbx[:, col], ubx[:, col] = op3.JOINT_LIMITS[joint]
     free = np.full(U.numel(), np.inf)
-    return _Problem(solver, warm_solver, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
+    return _Problem(solver, nlp, opts, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
                     np.r_[lbx.T.ravel(), np.zeros(A.numel()), -free],
                     np.r_[ubx.T.ravel(), np.ones(A.numel()), free], np.array(lo), np.array(hi),
                     nz, step_length, masses, time.perf_counter() - start)
