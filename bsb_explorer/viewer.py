@@ -97,11 +97,6 @@ class Animation:
         raise KeyError(name)
 
 
-def _look(body: Body) -> tuple:
-    """What a body's node is made of, its pose aside: an equal look can reuse the node."""
-    return body.shape, tuple(np.round(body.size, 9)), tuple(body.color)
-
-
 # --- geometry helpers -----------------------------------------------------------------------------
 def plane_to_scene(xy: np.ndarray) -> np.ndarray:
     """Sagittal-plane points (..., 2) as (X forward, Y up) -> scene points (..., 3), through
@@ -442,49 +437,28 @@ class Viewer:
         """Replace the scene by `result`'s motion and play it from the start."""
         urdf = None if result["model"] == "reduced" else self._urdf(result["condition"].get("masses", "paper"))
         anim = animation_from_result(result, urdf)
-        # The BoS is drawn as a strip on the ground just in front of the feet, so they don't hide it.
-        bos = anim.bos[None] + [0.0, -0.035, 0.001]
         with self._lock, self.server.atomic():
-            self._place_locked(anim, bos)
+            for handle in self._handles.values():
+                handle.remove()
+            if self._arrows is not None:
+                self._arrows.remove()
+            self._handles = {b.name: self._add_body(b) for b in anim.bodies}
+            self._arrows = self.server.scene.add_arrows(
+                "/forces", anim.arrows[0] if anim.arrows.shape[1] else np.zeros((0, 2, 3)), COLORS["force"],
+                shaft_radius=0.003, head_radius=0.008, head_length=0.015)
+            # The BoS is drawn as a strip on the ground just in front of the feet, so they don't hide it.
+            self._handles["/bos"] = self.server.scene.add_line_segments(
+                "/bos", anim.bos[None] + [0.0, -0.035, 0.001], COLORS["bos"], thickness=0.008)
             self._anim, self._clock = anim, 0.0
+            position, look_at = anim.camera()
+            self.server.initial_camera.position, self.server.initial_camera.look_at = position, look_at
+            for client in self.server.get_clients().values():
+                client.camera.position, client.camera.look_at = position, look_at
             self.selected = {"model": result["model"], "condition": result["condition"]}
             self._title.content = f"**{anim.title}**"
             self._time.max = max(float(anim.t[-1] - anim.t[0]), 0.01)
             self._draw_frame_locked()
         return anim
-
-    def _place_locked(self, anim: Animation, bos: np.ndarray) -> None:
-        """Make the scene `anim`'s. A body that looks as before (a neighbouring condition of the same
-        model) is moved rather than made anew, which spares the browser new geometry; the camera
-        frames the motion only when the model changes, so a user's own view is kept."""
-        old = {b.name: b for b in self._anim.bodies} if self._anim is not None else {}
-        names = {b.name for b in anim.bodies}
-        for name in old.keys() - names:
-            self._handles.pop(name).remove()
-        for body in anim.bodies:
-            handle = self._handles.get(body.name)
-            if body.name in old and _look(old[body.name]) == _look(body):
-                handle.position, handle.wxyz = body.position[0], body.wxyz[0]
-                handle.visible = True  # the last motion may have hidden it (a released object)
-            else:
-                if handle is not None:
-                    handle.remove()
-                self._handles[body.name] = self._add_body(body)
-        if self._arrows is None or self._anim.arrows.shape[1] != anim.arrows.shape[1]:
-            if self._arrows is not None:
-                self._arrows.remove()
-            self._arrows = self.server.scene.add_arrows(
-                "/forces", anim.arrows[0] if anim.arrows.shape[1] else np.zeros((0, 2, 3)), COLORS["force"],
-                shaft_radius=0.003, head_radius=0.008, head_length=0.015)
-        if "/bos" in self._handles:
-            self._handles["/bos"].points = bos
-        else:
-            self._handles["/bos"] = self.server.scene.add_line_segments("/bos", bos, COLORS["bos"], thickness=0.008)
-        if names != old.keys():
-            position, look_at = anim.camera()
-            self.server.initial_camera.position, self.server.initial_camera.look_at = position, look_at
-            for client in self.server.get_clients().values():
-                client.camera.position, client.camera.look_at = position, look_at
 
     def _add_body(self, body: Body) -> Any:
         scene, name = self.server.scene, f"/motion/{body.name}"

@@ -173,24 +173,6 @@ def test_viewer_plays_a_selected_motion_and_loops(reduced_result):
         v.close()
 
 
-def test_a_neighbouring_condition_moves_the_scene_rather_than_rebuilding_it(reduced_result):
-    v = viewer.Viewer(port=free_port())
-    try:
-        v.show(reduced_result)
-        handles = dict(v._handles)
-        heavier = engine.solve(ReducedCondition(torque_scale=1.0, bos_scale=1.5, mass=0.8))
-        anim = v.show(heavier)
-        kept = lambda: {k for k, h in handles.items() if v._handles.get(k) is h}  # noqa: E731
-        assert kept() == set(handles) - {"object"}  # moved, not made anew; the object grew with the mass
-        assert v._handles["m2"].position == pytest.approx(anim.body("m2").position[0])
-        assert v.selected["condition"]["mass"] == 0.8
-        narrower = v.show(engine.solve(ReducedCondition(torque_scale=1.0, bos_scale=1.0, mass=0.8)))
-        assert kept() == set(handles) - {"object", "support"}  # the support's size is the BoS
-        assert np.asarray(v._handles["/bos"].points)[0, :, 0] == pytest.approx(narrower.bos[:, 0])
-    finally:
-        v.close()
-
-
 class RecordingViewer:
     """Stands in for the viser viewer in route tests: records what it was asked to show."""
 
