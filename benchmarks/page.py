@@ -1,5 +1,6 @@
 """Speed of the page in a real browser (headless Debian Chromium) against the real app on loopback:
-the first render of every panel with warm caches, and a slider update drawn from stored data.
+the first render of every panel with warm caches, and a slider update drawn from stored data (the
+panels in view; those out of sight catch up once the slider rests, timed as well).
 Targets (docs/BENCHMARKS.md): first render <= 1.5 s, slider update <= 100 ms.
 
 Run: python benchmarks/page.py [--repeats 5] [--moves 30]
@@ -31,6 +32,22 @@ MOVE = f"""async ([id, value]) => {{
   const detail = await drawn;
   await ({PAINTED})();
   return {{ ms: performance.now() - t0, drawn: detail.drawn }};
+}}"""
+
+# After one more slider move, the time until every panel out of sight has caught up too (the page
+# waits for the inputs to rest, then draws them) and that has been painted.
+CAUGHT_UP = f"""async ([id, value]) => {{
+  const el = document.getElementById(id);
+  const current = new Promise((done) => {{
+    const seen = (e) => {{ if (!e.detail.stale) {{ document.removeEventListener('bsb:rendered', seen); done(); }} }};
+    document.addEventListener('bsb:rendered', seen);
+  }});
+  const t0 = performance.now();
+  el.value = value;
+  el.dispatchEvent(new Event('input', {{ bubbles: true }}));
+  await current;
+  await ({PAINTED})();
+  return performance.now() - t0;
 }}"""
 
 # Time from the start of navigation to every panel drawn and painted.
@@ -94,16 +111,25 @@ def measure(browser, url: str, repeats: int, moves: int, viewer: bool) -> None:
         describe("3D view canvas shown (loads after the panels)", views)
     page, errors = livepage.open_page(browser, url)
     masses = [round(0.6 + 0.05 * (i % 20), 2) for i in range(moves)]
-    slider_moves(page, "mass", masses[:20])  # the first visit of each mass fetches its motion
-    times, drawn = slider_moves(page, "mass", masses)
-    describe(f"mass slider update, stored ({np.mean(drawn):.0f} panels redrawn)", times)
     scales = [1.0, 0.5] * (moves // 2)
-    slider_moves(page, "torque_scale", scales[:2])
-    times, drawn = slider_moves(page, "torque_scale", scales)
-    describe(f"torque slider update, stored ({np.mean(drawn):.0f} panels redrawn)", times)
+    # The panels in view follow a slider at once and the others catch up when it rests, so each slider
+    # is timed at the top of the page (the reduced-order panels) and scrolled down to the OP3 ones.
+    for where, selector in (("top", None), ("OP3 panels", "#sec_op3")):
+        if selector:
+            page.locator(selector).scroll_into_view_if_needed()
+            page.evaluate(PAINTED)
+        slider_moves(page, "mass", masses[:20])  # the first visit of each mass fetches its motion
+        times, drawn = slider_moves(page, "mass", masses)
+        describe(f"mass slider, {where} ({np.mean(drawn):.1f} panels redrawn)", times)
+        slider_moves(page, "torque_scale", scales[:2])
+        times, drawn = slider_moves(page, "torque_scale", scales)
+        describe(f"torque slider, {where} ({np.mean(drawn):.1f} panels redrawn)", times)
+    caught_up = [page.evaluate(CAUGHT_UP, ["mass", str(m)]) for m in masses[:max(moves // 3, 1)]]
+    describe("every panel current after a mass move (a rest + draws)", caught_up)
     if errors:
         print("console errors:", *errors, sep="\n  ")
     page.close()
+
 
 if __name__ == "__main__":
     main()

@@ -389,6 +389,7 @@ class Viewer:
         self._arrows: Any = None
         self.selected: dict | None = None
         self._clock = 0.0  # seconds into the animation
+        self._frame: int | None = None  # the sample drawn last, None when the scene was rebuilt
         self._build_gui()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._play_loop, name="viser-player", daemon=True)
@@ -449,7 +450,7 @@ class Viewer:
             # The BoS is drawn as a strip on the ground just in front of the feet, so they don't hide it.
             self._handles["/bos"] = self.server.scene.add_line_segments(
                 "/bos", anim.bos[None] + [0.0, -0.035, 0.001], COLORS["bos"], thickness=0.008)
-            self._anim, self._clock = anim, 0.0
+            self._anim, self._clock, self._frame = anim, 0.0, None
             position, look_at = anim.camera()
             self.server.initial_camera.position, self.server.initial_camera.look_at = position, look_at
             for client in self.server.get_clients().values():
@@ -474,6 +475,11 @@ class Viewer:
         if anim is None:
             return
         i = frame_at(anim, self._clock, loop=self._loop.value)
+        # The player ticks faster than most motions are sampled: a tick on the same sample sends
+        # nothing, so the browser draws the scene only when it changes.
+        if i == self._frame:
+            return
+        self._frame = i
         with self.server.atomic():
             for body in anim.bodies:
                 if not body.static:

@@ -378,19 +378,19 @@ function fig4(d, family) {
   const traces = [];
   const crit = { x: [], y: [], text: [] };
   const trans = { x: [], y: [], text: [] };
-  const shapes = [];
+  const marks = [];
   for (const m of members.sort((a, b) => (fixedBos ? a.ts - b.ts : a.bs - b.bs))) {
     const isSel = sameValue(m.ts, s.torque_scale) && sameValue(m.bs, s.bos_scale);
     const pts = m.curve.points.filter((p) => p.success && p.velocity !== null);
     const c = color(fixedBos ? m.ts : m.bs);
-    traces.push({
-      type: "scatter", mode: "lines+markers", name: fixedBos ? `${fmt(m.ts)}·τ<sub>ref</sub>` : `${fmt(m.bs)}·BoS<sub>ref</sub>`,
+    const curve = {
+      type: "scatter", mode: "lines", name: fixedBos ? `${fmt(m.ts)}·τ<sub>ref</sub>` : `${fmt(m.bs)}·BoS<sub>ref</sub>`,
       x: pts.map((p) => p.mass), y: pts.map((p) => p.velocity),
       customdata: pts.map((p) => [m.ts, m.bs, ACTIVE_LABEL[classify(p)]]),
       hovertemplate: "m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s<br>limit: %{customdata[2]}<extra>%{fullData.name}</extra>",
-      line: { color: c, width: isSel ? 3 : 1.6 }, marker: { size: isSel ? 5 : 3, color: c },
-      opacity: isSel ? 1 : 0.8,
-    });
+      line: { color: c, width: 1.6 }, opacity: 0.8,
+    };
+    traces.push(curve);
     const sm = m.curve.summary ?? {};
     const at = (mass) => pointAt(m.curve, mass)?.velocity ?? interp(pts.map((p) => p.mass), pts.map((p) => p.velocity), mass);
     if (sm.critical_mass !== null && sm.critical_mass !== undefined) {
@@ -399,7 +399,14 @@ function fig4(d, family) {
     if (sm.transition_mass !== null && sm.transition_mass !== undefined) {
       trans.x.push(sm.transition_mass); trans.y.push(at(sm.transition_mass)); trans.text.push(scaleLabel(m));
     }
-    if (isSel && sm.analytic_transition_mass > 0) shapes.push(vline(sm.analytic_transition_mass, c, "dash"));
+    if (!isSel) continue;
+    // Marks: the selected condition's curve drawn over the family with its samples, and its eq. 10 mass.
+    marks.push({ ...curve, name: `${curve.name} (selected)`, mode: "lines+markers", showlegend: false, opacity: 1,
+      line: { color: c, width: 3 }, marker: { size: 5, color: c } });
+    if (sm.analytic_transition_mass > 0) {
+      marks.push({ ...massLine(sm.analytic_transition_mass, extent(members.flatMap((o) => o.curve.points.map((p) => p.velocity)))),
+        name: "m<sub>trans</sub>, eq. 10", showlegend: true, line: { color: c, dash: "dash", width: 1.2 } });
+    }
   }
   traces.push({
     type: "scatter", mode: "markers", name: "critical", x: crit.x, y: crit.y, text: crit.text,
@@ -410,13 +417,9 @@ function fig4(d, family) {
     marker: { symbol: "square-open", size: 10, color: "#111", line: { width: 2 } },
     hovertemplate: "transition mass %{x:.3f} kg<br>%{text}<extra></extra>",
   });
-  if (shapes.length) {
-    // A legend entry for the dashed line; the line itself is a shape so it spans the axis.
-    traces.push({ type: "scatter", mode: "lines", name: "m<sub>trans</sub>, eq. 10", x: [null], y: [null],
-      line: { color: "#555", dash: "dash", width: 1.2 }, hoverinfo: "skip" });
-  }
-  traces.push(selectedPoint(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass)?.velocity));
-  return bsbVsMass(title, traces, s.direction, { shapes, legend: LEGEND_BELOW, margin: { ...BASE_LAYOUT.margin, b: 110 } });
+  traces.push(...marks, selectedPoint(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass)?.velocity));
+  return { ...bsbVsMass(title, traces, s.direction, { legend: LEGEND_BELOW, margin: { ...BASE_LAYOUT.margin, b: 110 } }),
+    marks: marks.length + 1 };
 }
 
 /** The selected point, a mark: a diamond on its curve, or a cross on the axis where it is infeasible
@@ -452,26 +455,30 @@ function fig5(d) {
   const traces = [];
   const hdot = [];
   const ldot = [];
+  const marks = []; // the selected condition's two curves drawn over the family
   for (const m of members) {
     const pts = m.curve.points.filter((p) => p.success && p.momentum_rates);
-    const isSel = sameValue(m.ts, s.torque_scale) && sameValue(m.bs, s.bos_scale);
     const c = color(byTorque ? m.ts : m.bs);
     const name = byTorque ? `τ<sub>UB</sub> ${fmt(m.ts)}·τ<sub>ref</sub>` : `BoS ${fmt(m.bs)}·BoS<sub>ref</sub>`;
-    const common = { type: "scatter", mode: "lines", name, legendgroup: name, line: { color: c, width: isSel ? 3 : 1.6 },
+    const common = { type: "scatter", mode: "lines", name, legendgroup: name, line: { color: c, width: 1.6 },
       x: pts.map((p) => p.mass), customdata: pts.map(() => [m.ts, m.bs]) };
     const h = pts.map((p) => p.momentum_rates.Hdot);
     const l = pts.map((p) => p.momentum_rates.Ldot_x);
     hdot.push(...h);
     ldot.push(...l);
-    traces.push({ ...common, y: h, yaxis: "y",
-      hovertemplate: "m %{x:.2f} kg<br>dH<sub>c</sub>/dt %{y:.3f} N·m<extra>%{fullData.name}</extra>" });
-    traces.push({ ...common, y: l, yaxis: "y2", showlegend: false,
-      hovertemplate: "m %{x:.2f} kg<br>dL<sub>x</sub>/dt %{y:.3f} N<extra>%{fullData.name}</extra>" });
+    const pair = [{ ...common, y: h, yaxis: "y",
+      hovertemplate: "m %{x:.2f} kg<br>dH<sub>c</sub>/dt %{y:.3f} N·m<extra>%{fullData.name}</extra>" },
+    { ...common, y: l, yaxis: "y2", showlegend: false,
+      hovertemplate: "m %{x:.2f} kg<br>dL<sub>x</sub>/dt %{y:.3f} N<extra>%{fullData.name}</extra>" }];
+    traces.push(...pair);
+    if (sameValue(m.ts, s.torque_scale) && sameValue(m.bs, s.bos_scale)) {
+      marks.push(...pair.map((t) => ({ ...t, name: `${name} (selected)`, showlegend: false, line: { color: c, width: 3 } })));
+    }
   }
-  traces.push(massLine(s.mass, extent(hdot)), massLine(s.mass, extent(ldot), "y2"));
+  traces.push(...marks, massLine(s.mass, extent(hdot)), massLine(s.mass, extent(ldot), "y2"));
   return {
     data: traces,
-    marks: 2,
+    marks: marks.length + 2,
     layout: layout(title, {
       grid: { rows: 2, columns: 1, roworder: "top to bottom" },
       xaxis: axis("object mass m<sub>object</sub> (kg)", { anchor: "y2", rangemode: "tozero" }),
@@ -491,17 +498,26 @@ function bands(d) {
   if (!members.length) return emptyFigure(title, "no stored curve for this family");
   const byTorque = s.family === "torque";
   const rows = members.map((m) => (byTorque ? `τ ${fmt(m.ts)}·τref` : `BoS ${fmt(m.bs)}·ref`));
-  const step = 0.05;
   const traces = Object.keys(ACTIVE_LABEL).map((kind) => ({
     type: "bar", orientation: "h", name: ACTIVE_LABEL[kind], x: [], y: [], base: [], customdata: [],
     marker: { color: COLORS[kind], line: { width: 0 } },
-    hovertemplate: "m %{customdata:.2f} kg<br>%{fullData.name}<extra>%{y}</extra>",
+    hovertemplate: "m %{customdata[0]:.2f} to %{customdata[1]:.2f} kg<br>%{fullData.name}<extra>%{y}</extra>",
   }));
   const kinds = Object.keys(ACTIVE_LABEL);
   members.forEach((m, r) => {
-    for (const p of m.curve.points) {
-      const t = traces[kinds.indexOf(classify(p))];
-      t.x.push(step); t.base.push(p.mass - step / 2); t.y.push(rows[r]); t.customdata.push(p.mass);
+    // One bar per run of samples that the same limit binds, reaching halfway to the neighbouring
+    // samples: a few bars a row rather than one a sample, each of which plotly styles on every redraw.
+    const pts = [...m.curve.points].sort((a, b) => a.mass - b.mass);
+    const mass = pts.map((p) => p.mass);
+    const first = (mass[1] - mass[0] || 0.05) / 2;
+    const last = (mass.at(-1) - mass.at(-2) || 0.05) / 2;
+    // edges[i] is where sample i's share of the axis starts; edges[n] ends the last one.
+    const edges = [mass[0] - first, ...mass.slice(1).map((x, i) => (mass[i] + x) / 2), mass.at(-1) + last];
+    for (let i = 0, j; i < pts.length; i = j) {
+      const kind = classify(pts[i]);
+      for (j = i + 1; j < pts.length && classify(pts[j]) === kind;) j++;
+      const t = traces[kinds.indexOf(kind)];
+      t.base.push(edges[i]); t.x.push(edges[j] - edges[i]); t.y.push(rows[r]); t.customdata.push([mass[i], mass[j - 1]]);
     }
   });
   const analytic = members.map((m, r) => ({ x: m.curve.summary?.analytic_transition_mass, y: rows[r] }))
@@ -552,10 +568,12 @@ function motion(d) {
       hovertemplate: `t %{x:.3f} s<br>speed ${n} %{y:.2f} of the limit<extra></extra>` }));
   }
   const limit = (y) => ({ type: "line", xref: "paper", x0: 0, x1: 1, y0: y, y1: y, line: { color: "#b31d28", width: 1, dash: "dot" } });
+  // Every trace is a mark: the next mass's motion, on the same time span, moves the lines only.
   return {
     data: traces,
+    marks: traces.length,
     layout: layout(title, {
-      xaxis: axis("time t (s)"),
+      xaxis: axis("time t (s)", { range: [tr.t[0], tr.t[tr.t.length - 1]] }),
       yaxis: axis("value / its bound (–)", { range: [-1.15, 1.15] }),
       shapes: [limit(1), limit(-1)],
       legend: LEGEND_BELOW,
@@ -825,30 +843,31 @@ function fig11(d) {
 }
 
 /* ---------------------------------------------------------------- rendering */
-/** Panels: element id, section toggle, figure function, what its data depends on (a change redraws
- * the chart) and what only its marks depend on (a change moves the marks alone, which is far cheaper). */
+/** Panels: element id, section toggle, figure function, and the inputs the figure is built from. When
+ * an input changes the figure is rebuilt and compared with the drawn one: a chart whose traces and
+ * layout are unchanged apart from its marks only moves the marks, which is far cheaper than a redraw. */
 const keys = (...names) => (d) => names.map((k) => d.state[k]);
 const REDUCED = ["torque_scale", "bos_scale", "direction", "all_curves"];
 const OVERLAYS = ["overlay_lipm", "overlay_cop", "cop_margin"];
 const op3Mass = (d) => d.op3?.mass ?? null;
 const PANELS = [
-  { id: "fig4_torque", section: "show_reduced", fig: (d) => fig4(d, "torque"), data: keys(...REDUCED), marks: keys("mass") },
-  { id: "fig4_bos", section: "show_reduced", fig: (d) => fig4(d, "bos"), data: keys(...REDUCED), marks: keys("mass") },
-  { id: "fig5", section: "show_reduced", fig: fig5, data: keys(...REDUCED, "family"), marks: keys("mass") },
-  { id: "bands", section: "show_reduced", fig: bands, data: keys(...REDUCED, "family"), marks: keys("mass") },
-  { id: "motion", section: "show_reduced", fig: motion, data: keys(...REDUCED, "mass") },
-  { id: "fig6", section: "show_op3", fig: fig6, data: keys("direction", ...OVERLAYS), marks: op3Mass },
-  { id: "fig7", section: "show_op3", fig: fig7, data: keys("direction", "com_y"), marks: op3Mass },
+  { id: "fig4_torque", section: "show_reduced", fig: (d) => fig4(d, "torque"), inputs: keys(...REDUCED, "mass") },
+  { id: "fig4_bos", section: "show_reduced", fig: (d) => fig4(d, "bos"), inputs: keys(...REDUCED, "mass") },
+  { id: "fig5", section: "show_reduced", fig: fig5, inputs: keys(...REDUCED, "family", "mass") },
+  { id: "bands", section: "show_reduced", fig: bands, inputs: keys(...REDUCED, "family", "mass") },
+  { id: "motion", section: "show_reduced", fig: motion, inputs: keys(...REDUCED, "mass") },
+  { id: "fig6", section: "show_op3", fig: fig6, inputs: (d) => [op3Mass(d), ...keys("direction", ...OVERLAYS)(d)] },
+  { id: "fig7", section: "show_op3", fig: fig7, inputs: (d) => [op3Mass(d), ...keys("direction", "com_y")(d)] },
   { id: "fig9", section: "show_op3", fig: fig9,
-    data: (d) => [op3Mass(d), clicked.basin, ...keys("hip_height", "step_length", "direction", ...OVERLAYS)(d)] },
-  { id: "fig8", section: "show_op3", fig: fig8, data: keys("direction"), marks: op3Mass },
-  { id: "fig10", section: "show_lifting", fig: fig10, data: keys(...OVERLAYS) },
-  { id: "fig13", section: "show_lifting", fig: fig13, data: () => [] },
-  { id: "fig11", section: "show_lifting", fig: fig11, data: () => [] },
+    inputs: (d) => [op3Mass(d), clicked.basin, ...keys("hip_height", "step_length", "direction", ...OVERLAYS)(d)] },
+  { id: "fig8", section: "show_op3", fig: fig8, inputs: (d) => [op3Mass(d), ...keys("direction")(d)] },
+  { id: "fig10", section: "show_lifting", fig: fig10, inputs: keys(...OVERLAYS) },
+  { id: "fig13", section: "show_lifting", fig: fig13, inputs: () => [] },
+  { id: "fig11", section: "show_lifting", fig: fig11, inputs: () => [] },
 ];
 const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d"],
   toImageButtonOptions: { format: "png", scale: 2 } };
-const drawnWith = new Map(); // panel id -> {data, marks} signatures it was drawn from
+const drawnWith = new Map(); // panel id -> {inputs, base, marks} signatures it was drawn from
 
 // An animation of no duration that redraws only the traces it is given: no axes, legend or margins.
 const MOVE_NOW = { mode: "immediate", transition: { duration: 0 }, frame: { duration: 0, redraw: false } };
@@ -876,22 +895,50 @@ function moveMarks(id, fig) {
   return Promise.race([moved, Plotly.animate(gd, { data: traces.map((i) => fig.data[i]), traces }, MOVE_NOW)]);
 }
 
-async function render(d) {
+/* Panels out of sight do not follow a moving slider: they are brought up to date once they come near
+ * the viewport, or once the inputs have rested for CATCH_UP_MS, so a drag costs only the charts seen. */
+const CATCH_UP_MS = 250;
+const nearView = new Set(); // ids of the plots within NEAR_VIEW of the viewport
+const stale = new Set(); // ids of the plots left behind by a redraw of the plots in view
+let catchUp = null;
+const sight = new IntersectionObserver((entries) => {
+  let behind = false;
+  for (const e of entries) {
+    if (e.isIntersecting) nearView.add(e.target.id);
+    else nearView.delete(e.target.id);
+    behind ||= e.isIntersecting && stale.has(e.target.id);
+  }
+  if (behind) update();
+}, { rootMargin: "150px 0px" });
+
+/** Draw the panels from `d`: those near the viewport, or with `everything` all of them. */
+async function render(d, everything) {
   const s = d.state;
   const draws = [];
   for (const panel of PANELS) {
     if (!s[panel.section] || $(panel.id).closest("[hidden]")) continue;
-    const sig = { data: JSON.stringify([data.version, panel.data(d)]), marks: JSON.stringify(panel.marks?.(d) ?? null) };
+    const inputs = JSON.stringify([data.version, panel.inputs(d)]);
     const prev = drawnWith.get(panel.id);
-    if (prev && prev.data === sig.data && prev.marks === sig.marks) continue;
+    if (prev?.inputs === inputs) {
+      stale.delete(panel.id);
+      continue;
+    }
+    if (!everything && prev && !nearView.has(panel.id)) {
+      stale.add(panel.id);
+      continue;
+    }
+    stale.delete(panel.id);
     const fig = panel.fig(d);
+    const first = fig.data.length - (fig.marks ?? 0);
+    const { title, ...rest } = fig.layout;
+    const sig = { inputs, base: JSON.stringify([fig.data.length, fig.data.slice(0, first), rest]),
+      marks: JSON.stringify(fig.data.slice(first)), title: JSON.stringify(title) };
     drawnWith.set(panel.id, sig);
-    if (prev?.data === sig.data) {
-      if (!fig.marks) continue;
-      if (marksInside(panel.id, fig)) {
-        draws.push(moveMarks(panel.id, fig));
-        continue;
-      }
+    if (prev?.base === sig.base && (prev.marks === sig.marks || marksInside(panel.id, fig))) {
+      // A title is redrawn on its own (plotly's cheapest layout edit), marks are moved.
+      if (prev.title !== sig.title) draws.push(Plotly.relayout(panel.id, { title }));
+      if (prev.marks !== sig.marks) draws.push(moveMarks(panel.id, fig));
+      continue;
     }
     draws.push(Plotly.react(panel.id, fig.data, fig.layout, PLOT_CONFIG).then((gd) => {
       // Plotly adds its event API to a div on the first draw, so handlers are bound then.
@@ -950,18 +997,27 @@ function describe(s, d) {
 let lastData = null;
 let chain = Promise.resolve();
 let queued = null;
+let queuedEverything = false;
 
-/** Redraw from the current inputs. Calls made while a redraw runs share one more redraw after it,
- * so a dragged slider never stacks up work and every returned promise sees its own input values. */
-function update() {
+/** Redraw from the current inputs: the panels in view, or with `everything` all of them. Calls made
+ * while a redraw runs share one more redraw after it, so a dragged slider never stacks up work and
+ * every returned promise sees its own input values. */
+function update(everything = false) {
+  clearTimeout(catchUp);
+  queuedEverything ||= everything;
   if (!queued) {
-    queued = chain.then(() => { queued = null; return redraw(); }).catch(reportError);
+    queued = chain.then(() => {
+      const all = queuedEverything;
+      queued = null;
+      queuedEverything = false;
+      return redraw(all);
+    }).catch(reportError);
     chain = queued;
   }
   return queued;
 }
 
-async function redraw() {
+async function redraw(everything) {
   const t0 = performance.now();
   const s = readState();
   writeUrl(s);
@@ -969,10 +1025,12 @@ async function redraw() {
   const d = await loadData(s);
   lastData = d;
   describe(s, d);
-  const drawn = await render(d);
+  const drawn = await render(d, everything);
   const ms = performance.now() - t0;
   document.body.dataset.renders = String(Number(document.body.dataset.renders ?? 0) + 1);
-  document.dispatchEvent(new CustomEvent("bsb:rendered", { detail: { ms, drawn } }));
+  document.body.dataset.stale = String(stale.size);
+  if (stale.size) catchUp = setTimeout(() => update(true), CATCH_UP_MS);
+  document.dispatchEvent(new CustomEvent("bsb:rendered", { detail: { ms, drawn, stale: stale.size } }));
 }
 
 function reportError(err) {
@@ -1182,7 +1240,8 @@ function toCsv(shown) {
   return `${lines.join("\n")}\n`;
 }
 
-function download(format) {
+async function download(format) {
+  await update(true); // the panels out of sight may not follow the inputs yet
   const shown = shownData();
   const body = format === "csv" ? toCsv(shown) : JSON.stringify(shown, null, 1);
   const blob = new Blob([body], { type: format === "csv" ? "text/csv" : "application/json" });
@@ -1211,7 +1270,8 @@ async function start() {
   configureInputs();
   applyUrl(); // the ranges are known now, so values from a link are no longer clamped to the defaults
   bindBasinClicks();
-  await update();
+  for (const panel of PANELS) sight.observe($(panel.id));
+  await update(true);
   viewerMayLoad = true;
   showSections(readState());
   queueIfMissing();

@@ -193,3 +193,7 @@ def test_page_and_plotly_are_served(client):
     js = client.get("/static/plotly.min.js")
     assert js.status_code == 200 and "javascript" in js.headers["content-type"] and len(js.content) > 1e6
     assert client.get("/openapi.json").status_code == 200
+    page = client.get("/")
+    assert page.status_code == 200 and "viewer_frame" in page.text
+    # Asks the browser to run the page apart from the 3D view's origin (see api.app.PageFiles).
+    assert page.headers["origin-agent-cluster"] == "?1"

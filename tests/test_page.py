@@ -111,6 +111,8 @@ def test_mass_slider_moves_the_marker_and_the_plotted_motion(page, live, browser
     moved = selected_mark(page, "fig4_torque")
     assert moved["x"] == pytest.approx(marker["x"] + 0.2)
     assert moved["y"] != marker["y"]
+    # The motion panel lies out of sight below the 3D view: it catches up once the slider rests.
+    page.wait_for_function("document.body.dataset.stale === '0'", timeout=5_000)
     assert page.evaluate("document.getElementById('motion').data[0].y.slice()") != motion
     assert undrawn_traces(page) == {}
     page.wait_for_url("**mass=0.8**", timeout=5_000)
@@ -155,6 +157,19 @@ def test_viewer_frame_connects_and_its_canvas_animates(page):
     second = canvas_shot(page)
     changed = sum(a != b for a, b in zip(first.getdata(), second.getdata()))
     assert changed > 50, "the 3D view did not move between two shots"
+
+
+def test_viewer_frame_has_a_renderer_process_of_its_own(page, live, browser):
+    # The page's Origin-Agent-Cluster header keeps viser's WebGL drawing off the charts' main thread:
+    # Chromium then runs the viewer's frame out of process, a target of its own.
+    page.frame_locator("#viewer_frame").locator("canvas").first.wait_for(timeout=20_000)
+    cdp = browser.new_browser_cdp_session()
+    try:
+        targets = cdp.send("Target.getTargets")["targetInfos"]
+    finally:
+        cdp.detach()
+    viewer = f":{live.viewer.port}/"
+    assert [t["type"] for t in targets if t["url"].endswith(viewer)] == ["iframe"], targets
 
 
 def test_an_unstored_condition_is_queued_and_drawn_when_solved(page):

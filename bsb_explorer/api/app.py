@@ -48,6 +48,20 @@ def _renderable(obj: Any) -> Any:
     return obj
 
 
+class PageFiles(StaticFiles):
+    """The page's files, asking the browser for an origin-keyed agent cluster (Origin-Agent-Cluster).
+
+    The 3D view is another origin of the same site (the viewer's port), which Chromium would otherwise
+    run in the page's renderer process: viser's WebGL drawing then shares the charts' main thread. With
+    the page's origin keyed on its own, the viewer frame gets a process of its own.
+    """
+
+    def file_response(self, *args: Any, **kwargs: Any) -> Response:
+        response = super().file_response(*args, **kwargs)
+        response.headers["Origin-Agent-Cluster"] = "?1"
+        return response
+
+
 def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: str | None = None,
                token: str | None = None, viewer: Any = None, *,
                max_queued_per_client: int = MAX_QUEUED_PER_CLIENT) -> FastAPI:
@@ -110,5 +124,5 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
 
     static = paths.static_dir()
     if static.is_dir():
-        app.mount("/", StaticFiles(directory=static, html=True), name="static")
+        app.mount("/", PageFiles(directory=static, html=True), name="static")
     return app
