@@ -92,9 +92,12 @@ def height_chains(step_length: float, direction: str = "forward", masses: str = 
 
 def basin_chains(mass: float, masses: str = "paper", hip_height: float = 0.19,
                  com_xs: Sequence[float] = op3_pose.BASIN_COM_X) -> list[list[Op3Condition]]:
-    """Fig. 9: one chain per direction, along the initial CoM X."""
-    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, masses=masses) for x in com_xs]
-            for d in ("forward", "backward")]
+    """Fig. 9: one chain per direction along the initial CoM X, from the end op3_pose.BASIN_CHAIN_START
+    names. Started cold at the heel, the backward chain's first two points failed at 0 kg; carried
+    there by warm starts from the toe, both solve."""
+    xs = sorted(com_xs)
+    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, masses=masses)
+             for x in (xs if op3_pose.BASIN_CHAIN_START[d] == "heel" else xs[::-1])] for d in ("forward", "backward")]
 
 
 def polynomial_fit(x: Sequence[float], y: Sequence[float], degrees: Sequence[int] = (3, 4, 5)) -> np.polynomial.Polynomial:

@@ -152,6 +152,15 @@ def test_object_mass_changes_the_boundary():
     assert heavy["velocity"] > light["velocity"] > 0.3
 
 
+def test_a_cold_start_does_not_stop_short_of_its_neighbours():
+    """Cold starts along hip height give a smooth boundary: the middle one (the shipped database's one
+    outlier before the objective-change test) lies within 2e-3 m/s of its neighbours' mean."""
+    solved = [op3_bsb.solve_op3(Op3Condition(mass=0.0, hip_height=h, step_length=0.0)) for h in (0.17, 0.1725, 0.175)]
+    assert all(r["status"] == "Solve_Succeeded" for r in solved), [r["status"] for r in solved]
+    low, mid, high = (r["velocity"] for r in solved)
+    assert mid == pytest.approx((low + high) / 2, abs=2e-3)
+
+
 def test_infeasible_pose_is_reported_not_raised():
     result = op3_bsb.solve_op3(Op3Condition(mass=0.0, hip_height=0.19, com_x=0.2))
     assert result["success"] is False and result["status"] == "Initial_Pose_Infeasible"

@@ -12,6 +12,13 @@ def test_run_skips_every_stored_condition_without_solving():
     assert sweeps_op3.run(chains, skip=skip, workers=1, progress=False) == []
 
 
+def test_each_basin_chain_starts_where_its_push_has_room():
+    forward, backward = sweeps_op3.basin_chains(0.0, com_xs=(0.02, -0.05, 0.05))
+    assert {c.direction for c in forward} == {"forward"} and {c.direction for c in backward} == {"backward"}
+    assert [c.com_x for c in forward] == [-0.05, 0.02, 0.05]  # from the heel towards the toe edge
+    assert [c.com_x for c in backward] == [0.05, 0.02, -0.05]  # from the toe towards the heel edge
+
+
 @pytest.mark.slow
 def test_run_resumes_and_reports_every_point():
     chains = sweeps_op3.height_chains(0.0, mass_grid=(0.0, 0.3), hip_heights=(0.19,))

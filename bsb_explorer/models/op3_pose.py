@@ -24,6 +24,9 @@ HIP_HEIGHTS = tuple(float(h) for h in np.linspace(0.12, 0.19, 21))
 """Hip pitch axis heights of the sweep vs CoM height (paper Sec. 7.2)."""
 BASIN_COM_X = tuple(float(x) for x in np.linspace(-0.053, 0.051, 14))
 """Initial CoM X of the basin (paper Fig. 9), at hip height 0.19 m."""
+BASIN_CHAIN_START = {"forward": "heel", "backward": "toe"}
+"""Which end of BASIN_COM_X each direction's continuation starts from: where a push that way has the
+most room, so warm starts carry the chain towards the edge it pushes over (`sweeps_op3.basin_chains`)."""
 FREE_COORDINATES = (("base_x",), ("base_z",), ("base_pitch",), ("head_tilt",), op3.ARMS)
 """Free coordinates in double stance: trunk X, Y, angle, head tilt, and one angle for both arms."""
 STANCE_ORDER = ("r", "l")

@@ -99,7 +99,7 @@ def lifting_settings() -> dict:
             "cop_margin": COP_MARGIN, "knot_spacing": KNOT_SPACING, "degree": op3_bsb.DEGREE,
             "samples": SAMPLES, "report_samples": REPORT_SAMPLES, "ipopt": IPOPT,
             "basin": {"com_x": list(op3_pose.BASIN_COM_X), "hip_height": STAND_HIP_HEIGHT, "inner": True,
-                      "op3": op3_bsb.settings()}}
+                      "op3": op3_bsb.settings(), "chains": op3_pose.BASIN_CHAIN_START}}
 
 
 # --- the basin --------------------------------------------------------------------------------------
@@ -113,7 +113,7 @@ def basin_points(mass: float, com_x: Sequence[float] = op3_pose.BASIN_COM_X,
     "status": {direction: [...]}, "solve_time_s"}.
     """
     inputs = {"mass": round(float(mass), 9), "hip_height": round(float(hip_height), 9),
-              "com_x": [round(float(x), 9) for x in com_x], "op3": op3_bsb.settings()}
+              "com_x": [round(float(x), 9) for x in com_x], "op3": op3_bsb.settings(), "chains": op3_pose.BASIN_CHAIN_START}
     path = Path(cache_dir or paths.data_dir() / "cache") / f"basin-{stable_hash(inputs)}.json"
     if path.exists():
         return json.loads(path.read_text())
@@ -122,7 +122,9 @@ def basin_points(mass: float, com_x: Sequence[float] = op3_pose.BASIN_COM_X,
     out = {"mass": inputs["mass"], "hip_height": inputs["hip_height"], "com_x": inputs["com_x"],
            "status": {}, "solve_time_s": 0.0}
     for chain in basin_chains(mass, hip_height=hip_height, com_xs=com_x):  # forward, then backward
-        results = solve_chain(chain)
+        # A chain runs from the side with room towards the edge: back to the order of com_x here.
+        by_x = {round(r["condition"]["com_x"], 9): r for r in solve_chain(chain)}
+        results = [by_x[x] for x in inputs["com_x"]]
         direction = chain[0].direction
         out[direction] = [r["velocity"] if r["success"] else None for r in results]
         out["status"][direction] = [r["status"] for r in results]

@@ -51,10 +51,13 @@ STRAIGHT_KNEE = 0.02
 """Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
 ACTIVE_TOL = 1e-4
 IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
-         "mu_strategy": "adaptive", "max_iter": 500, "print_level": 0, "linear_solver": "mumps",
-         "mumps_scaling": 0, "mumps_permuting_scaling": 0}
+         "acceptable_obj_change_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500, "print_level": 0,
+         "linear_solver": "mumps", "mumps_scaling": 0, "mumps_permuting_scaling": 0}
 """Solver options; the tolerances hold the velocity to about 1e-5 m/s (looser ones stop early).
-MUMPS's own scalings of the KKT matrix took 4-5 ms of each iteration's 11 for no fewer iterations."""
+An acceptable point must also have stopped improving the objective: without that test, a cold start
+at hip 0.1725 m (0 kg, sl = 0) stopped at 0.466 m/s, 0.012 below its neighbours, with the velocity
+still rising. MUMPS's own scalings of the KKT matrix took 4-5 ms of each iteration's 11 for no fewer
+iterations."""
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4, "warm_start_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6,
               "warm_start_mult_bound_push": 1e-6}
 """Added for a solve started from a neighbour's primal and dual solution (continuation along a sweep):
