@@ -551,15 +551,12 @@ class Store:
         return {"results": results, "curves": curves, "jobs": {s: jobs.get(s, 0) for s in JOB_STATES}}
 
     def _current_counts(self, table: str) -> dict[str, int]:
-        out: dict[str, int] = {}
-        for model, digest, n in self.db.execute(
-                f"SELECT model, settings_hash, count(*) FROM {table} GROUP BY model, settings_hash").fetchall():
-            try:
-                if digest == self.settings(model)[1]:
-                    out[model] = n
-            except (KeyError, ModelUnavailable):  # a model this build does not solve
-                continue
-        return out
+        rows = self.db.execute(f"SELECT model, settings_hash, count(*) FROM {table} GROUP BY model, settings_hash")
+        return {model: n for model, digest, n in rows.fetchall() if digest == self._current_hash(model)}
+
+    def _current_hash(self, model: str) -> str | None:
+        """The settings hash `model` is served under, None for a model this build does not solve."""
+        return self.settings(model)[1] if model in MODELS and self.available(model) else None
 
     # -- response cache ---------------------------------------------------------------------------
 
@@ -712,7 +709,9 @@ class Store:
         self.db.execute("DELETE FROM jobs")
         # Results of superseded solver settings can never be served by this build: they only take space.
         for model in {r[0] for r in self.db.execute("SELECT DISTINCT model FROM results UNION SELECT model FROM curves")}:
-            current = self.settings(model)[1]
+            current = self._current_hash(model)
+            if current is None:  # which of its settings is current is not known here: keep them all
+                continue
             for table in ("results", "curves"):
                 self.db.execute(f"DELETE FROM {table} WHERE model = ? AND settings_hash != ?", [model, current])
         # One precision per model however the file was built, and dictionaries fitted to what it holds.

@@ -47,14 +47,26 @@ def height_tables(store: Store, step_length: float) -> list[str]:
     curve = mass_curve(results, COM_Y_SAMPLE)
     critical = critical_mass(curve)
     title = f"step length {step_length:.4f} m"
+    bump, h, m = smoothness(at, heights)
     return [f"#### Fig. 6: BSB velocity (m/s) vs hip height, {title} (forward)", "",
             *_table(["hip height (m)", "CoM Y at 0 kg (m)", *(f"{m} kg" for m in TABLE_MASSES)], fig6), "",
+            f"Largest departure of a stored point from the mean of its two neighbours in hip height: "
+            f"{bump:.2e} m/s (hip {h:.4f} m, {m} kg).", "",
             f"Fig. 7 (BSB at CoM Y = {COM_Y_SAMPLE} m from each mass's polynomial fit over CoM height): "
             + ", ".join(f"{c['mass']} kg: {c['velocity']:.3f}" for c in curve), "",
             f"**Critical mass at CoM Y = {COM_Y_SAMPLE} m, {title}: "
             + ("none" if critical is None else f"{critical:.3f} kg") + "**", "",
             f"#### Fig. 8: angular momentum rate at onset Hdot_c(0) (N m) vs hip height, {title}", "",
             *_table(["hip height (m)", *(f"{m} kg" for m in TABLE_MASSES)], fig8), ""]
+
+
+def smoothness(at: dict, heights: list[float]) -> tuple[float, float, float]:
+    """The largest |v(h) - (v(h-) + v(h+)) / 2| over solved triples of neighbouring hip heights at
+    one mass (a short or stray optimum shows up as a bump), with its hip height and mass."""
+    bumps = [(abs(at[(h, m)]["velocity"] - (at[(lo, m)]["velocity"] + at[(hi, m)]["velocity"]) / 2), h, m)
+             for lo, h, hi in zip(heights, heights[1:], heights[2:]) for m in sorted({m for _, m in at})
+             if all(ok(at.get((x, m))) for x in (lo, h, hi))]
+    return max(bumps)
 
 
 def basin_table(store: Store) -> list[str]:

@@ -357,7 +357,8 @@ function classify(p) {
 const bsbAxisTitle = (dir) => (dir === "forward" ? "BSB: max CoM X velocity (m/s)" : "BSB: min CoM X velocity (m/s)");
 const massAxis = () => axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" });
 
-/** A chart of the BSB against the object mass whose last trace is its one selection mark. */
+/** A chart of the BSB against the object mass; its last trace is a selection mark (a caller with more
+ * marks says how many). */
 function bsbVsMass(title, traces, direction, extra) {
   return { data: traces, marks: 1, layout: layout(title, { xaxis: massAxis(), yaxis: axis(bsbAxisTitle(direction)), ...extra }) };
 }
@@ -898,6 +899,7 @@ function moveMarks(id, fig) {
 /* Panels out of sight do not follow a moving slider: they are brought up to date once they come near
  * the viewport, or once the inputs have rested for CATCH_UP_MS, so a drag costs only the charts seen. */
 const CATCH_UP_MS = 250;
+const NEAR_VIEW = "150px 0px"; // how far above and below the viewport a plot counts as in sight
 const nearView = new Set(); // ids of the plots within NEAR_VIEW of the viewport
 const stale = new Set(); // ids of the plots left behind by a redraw of the plots in view
 let catchUp = null;
@@ -909,7 +911,7 @@ const sight = new IntersectionObserver((entries) => {
     behind ||= e.isIntersecting && stale.has(e.target.id);
   }
   if (behind) update();
-}, { rootMargin: "150px 0px" });
+}, { rootMargin: NEAR_VIEW });
 
 /** Draw the panels from `d`: those near the viewport, or with `everything` all of them. */
 async function render(d, everything) {
