@@ -64,7 +64,7 @@ async def _client(port: int, paths_: list[str], count: int, latencies: list[floa
     reader, writer = await asyncio.open_connection(HOST, port)
     for i in range(count):
         start = time.perf_counter()
-        writer.write(f"GET {paths_[i % len(paths_)]} HTTP/1.1\r\nHost: bench\r\n\r\n".encode())
+        writer.write(f"GET {paths_[i % len(paths_)]} HTTP/1.1\r\nHost: {HOST}\r\n\r\n".encode())
         head = await reader.readuntil(b"\r\n\r\n")
         await reader.readexactly(int(LENGTH.search(head).group(1)))
         latencies.append(time.perf_counter() - start)
@@ -97,11 +97,17 @@ def _load(port: int, paths_: list[str], clients: int, requests: int) -> dict:
             "p99_ms": float(np.percentile(ms, 99)), "req_per_s": len(ms) / seconds}
 
 
+def copy_db(db: Path, folder: Path) -> Path:
+    """A copy of `db` in `folder` for the server to work on (it writes its jobs there)."""
+    copy = folder / "bsb.sqlite"
+    with closing(sqlite3.connect(db)) as source, closing(sqlite3.connect(copy)) as target:
+        source.backup(target)  # consistent even while a build is writing to `db`
+    return copy
+
+
 def bench_curves(db: Path, clients: int, requests: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        copy = Path(tmp) / "bsb.sqlite"
-        with closing(sqlite3.connect(db)) as source, closing(sqlite3.connect(copy)) as target:
-            source.backup(target)  # consistent even while a build is writing to `db`
+        copy = copy_db(db, Path(tmp))
         fields = ("torque_scale", "bos_scale", "direction")
         curves = [{k: r[k] for k in fields} for r in Store(copy).summary() if r["model"] == "reduced"]
         if not curves:

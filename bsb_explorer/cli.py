@@ -186,7 +186,8 @@ def cmd_serve(args: argparse.Namespace) -> None:
     from .server import serve
 
     serve(host=args.host, port=args.port, viewer_port=args.viewer_port, db=args.db, workers=args.workers,
-          dask_scheduler=args.dask_scheduler, token=args.token)
+          dask_scheduler=args.dask_scheduler, token=args.token, token_file=args.token_file,
+          forwarded_allow_ips=args.forwarded_allow_ips, extra_hosts=args.allowed_hosts)
 
 
 def cmd_precompute(args: argparse.Namespace) -> None:
@@ -284,7 +285,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--db")
     p.add_argument("--workers", type=int)
     p.add_argument("--dask-scheduler")
-    p.add_argument("--token")
+    p.add_argument("--token", help="the token writes need (visible in the process list: prefer --token-file "
+                                    "or $BSB_EXPLORER_TOKEN)")
+    p.add_argument("--token-file", help="a file whose first line is the token writes need")
+    p.add_argument("--forwarded-allow-ips",
+                   help="proxies whose X-Forwarded-For is believed (comma-separated addresses or networks); none by default")
+    p.add_argument("--allowed-hosts", nargs="*", default=[],
+                   help="Host names the server answers to beside loopback names and the --host name")
     p = command("precompute", cmd_precompute, "Build the precomputed database.")
     p.add_argument("--db")
     p.add_argument("--suite", choices=["reduced", "op3", "lifting", "all"], default="reduced")

@@ -10,7 +10,7 @@ import hashlib
 import json
 from typing import Annotated, Literal, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator
 
 from .models import op3_files
 
@@ -32,12 +32,24 @@ Description = Annotated[str, Field(pattern=r"^(paper|urdf|file-[0-9a-f]{16})$",
                         AfterValidator(_registered)]
 
 
+def canonical(value: float) -> float:
+    """One form of a float for keys: rounded to 9 decimals, and -0.0 as 0.0 (they compare and hash
+    equal in Python, so caches keyed by either would keep whichever came first, yet serialise apart)."""
+    return round(value, 9) + 0.0
+
+
 class _Condition(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+    @field_validator("*", mode="after")
+    @classmethod
+    def _canonical(cls, value: object) -> object:
+        # Every float field of every condition, so a validated condition is already in its key's form.
+        return canonical(value) if isinstance(value, float) else value
+
     def key(self) -> dict:
-        """The condition as a plain dict with floats rounded, so equal conditions hash equally."""
-        return {k: (round(v, 9) if isinstance(v, float) else v) for k, v in self.model_dump().items()}
+        """The condition as a plain dict with canonical floats, so equal conditions hash equally."""
+        return {k: (canonical(v) if isinstance(v, float) else v) for k, v in self.model_dump().items()}
 
 
 class ReducedCondition(_Condition):

@@ -3,7 +3,9 @@ with the 3D viewer on its own port.
 
 With no --db it works on the user's copy of the shipped database (made on first start, so the
 installed package is never written), and merges in the rows of a newer shipped database after an
-upgrade. Listening beyond loopback requires a token for writes.
+upgrade. Listening beyond loopback requires a token for writes. Requests must name this server in
+their Host header (loopback names, and the served name when bound elsewhere), and X-Forwarded-For is
+believed only from the proxies named by --forwarded-allow-ips.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import ipaddress
 import logging
 import os
 import secrets
+import socket
 import sys
 from pathlib import Path
 
@@ -19,6 +22,7 @@ import uvicorn
 
 from . import paths
 from .api.app import create_app
+from .api.guard import LOOPBACK_NAMES
 from .store import Store
 
 log = logging.getLogger(__name__)
@@ -33,6 +37,28 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
+
+
+def read_token_file(path: str | Path) -> str:
+    """The token kept in a file (its first line): unlike --token, it does not show in the process list."""
+    lines = Path(path).read_text().splitlines()
+    token = lines[0].strip() if lines else ""
+    if not token:
+        raise SystemExit(f"bsb-explorer: {path} holds no token")
+    return token
+
+
+def allowed_hosts(host: str, extra: list[str] | tuple[str, ...] = ()) -> set[str]:
+    """The Host names the server answers to: loopback names, plus `host` when it binds a name or an
+    address of its own, plus this machine's names when it binds every address (0.0.0.0, ::), plus
+    `extra` (--allowed-hosts)."""
+    names = set(LOOPBACK_NAMES) | set(extra)
+    if not is_loopback(host):
+        if host in ("", "0.0.0.0", "::"):
+            names |= {socket.gethostname(), socket.getfqdn()}
+        else:
+            names.add(host)
+    return {n.lower() for n in names if n}
 
 
 def write_token(host: str, token: str | None) -> str | None:
@@ -65,19 +91,29 @@ def prepare_db(db: str | Path | None) -> Path:
 
 
 def serve(host: str = "127.0.0.1", port: int = 8000, viewer_port: int | None = 8080, db: str | Path | None = None,
-          workers: int | None = None, dask_scheduler: str | None = None, token: str | None = None) -> None:
-    """Run the server until interrupted; `viewer_port` None runs it without the 3D view."""
+          workers: int | None = None, dask_scheduler: str | None = None, token: str | None = None, *,
+          token_file: str | Path | None = None, forwarded_allow_ips: str | None = None,
+          extra_hosts: list[str] | tuple[str, ...] = ()) -> None:
+    """Run the server until interrupted; `viewer_port` None runs it without the 3D view.
+    `forwarded_allow_ips` (comma-separated addresses or networks, "*" for any) are the proxies whose
+    X-Forwarded-For / -Proto headers are believed; None believes no one."""
+    if token_file is not None:
+        token = read_token_file(token_file)
     path = prepare_db(db)
     viewer = None
     if viewer_port is not None:
         from .viewer import Viewer  # viser: only when the 3D view is wanted
 
         viewer = Viewer(host=host, port=viewer_port)
-    app = create_app(path, workers, dask_scheduler, write_token(host, token), viewer)
+    app = create_app(path, workers, dask_scheduler, write_token(host, token), viewer,
+                     allowed_hosts=allowed_hosts(host, extra_hosts))
     print(f"bsb-explorer: http://{host}:{port}/  (database {path})", file=sys.stderr)
     try:
         # No access log: at thousands of requests a second it costs more than the requests.
-        uvicorn.run(app, host=host, port=port, access_log=False, log_level="warning")
+        # uvicorn would believe X-Forwarded-For from 127.0.0.1 by default: any local process could then
+        # pose as any client (the per-client cap); only configured proxies are believed.
+        uvicorn.run(app, host=host, port=port, access_log=False, log_level="warning",
+                    proxy_headers=forwarded_allow_ips is not None, forwarded_allow_ips=forwarded_allow_ips or "")
     finally:
         if viewer is not None:
             viewer.close()

@@ -638,11 +638,12 @@ class Store:
         """Put a running job back in the queue (its runner stopped under it)."""
         self.db.execute("UPDATE jobs SET state = 'queued', worker = NULL WHERE id = ? AND state = 'running'", [job_id])
 
-    def cancel_job(self, job_id: int) -> dict | None:
-        """Cancel a queued job; returns the job as it is afterwards (unchanged unless it was queued)."""
-        self.db.execute("UPDATE jobs SET state = 'cancelled', finished = ? WHERE id = ? AND state = 'queued'",
-                        [time.time(), job_id])
-        return self.job(job_id)
+    def cancel_job(self, job_id: int) -> tuple[dict | None, bool]:
+        """Cancel a queued job; returns the job as it is afterwards (None if unknown) and whether this
+        call cancelled it (False for one running, ended or cancelled before)."""
+        cursor = self.db.execute("UPDATE jobs SET state = 'cancelled', finished = ? WHERE id = ? AND state = 'queued'",
+                                 [time.time(), job_id])
+        return self.job(job_id), cursor.rowcount == 1
 
     def requeue_interrupted(self, max_attempts: int = 3) -> int:
         """At start: put the jobs a dead process left running back in the queue; one interrupted

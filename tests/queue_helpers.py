@@ -3,7 +3,7 @@
 The kinds are registered with `jobs.register_test_kind`, the test hook for jobs that sleep, crash
 or hang; the worker processes import this module by name ("queue_helpers"), which works because
 pytest puts tests/ on sys.path and spawned workers inherit it. Run as a script, it registers them
-and serves: `python tests/queue_helpers.py DB PORT WORKERS`.
+and serves: `python tests/queue_helpers.py DB PORT WORKERS [TOKEN_FILE]`.
 """
 
 from __future__ import annotations
@@ -43,10 +43,13 @@ def register() -> None:
         jobs.register_test_kind(name, f"queue_helpers:{name}", timeout_s=30.0)
 
 
-def start_server(db: Path, port: int, workers: int) -> subprocess.Popen:
-    """This module as a uvicorn server on 127.0.0.1:`port`, returned once /api/health answers."""
+def start_server(db: Path, port: int, workers: int, token_file: Path | None = None) -> subprocess.Popen:
+    """This module as a uvicorn server on 127.0.0.1:`port` (writes needing the token in `token_file`,
+    if given), returned once /api/health answers."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.Popen([sys.executable, __file__, str(db), str(port), str(workers)], env=env,
+    env.pop("BSB_EXPLORER_TOKEN", None)
+    args = [str(db), str(port), str(workers), *([str(token_file)] if token_file else [])]
+    proc = subprocess.Popen([sys.executable, __file__, *args], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -75,5 +78,6 @@ if __name__ == "__main__":
     from bsb_explorer.server import serve
 
     register()
-    db, port, workers = sys.argv[1:4]
-    serve(host="127.0.0.1", port=int(port), viewer_port=None, db=db, workers=int(workers))
+    db, port, workers, *token_file = sys.argv[1:5]
+    serve(host="127.0.0.1", port=int(port), viewer_port=None, db=db, workers=int(workers),
+          token_file=token_file[0] if token_file else None)

@@ -28,7 +28,7 @@ def make_client(tmp_path, solved=(), **options) -> TestClient:
     if solved:
         app.state.store.put_sweep({"condition": {"model": "reduced", **CURVE}, "points": list(solved),
                                    "summary": SUMMARY})
-    return TestClient(app)
+    return TestClient(app, base_url="http://127.0.0.1")
 
 
 @pytest.fixture
@@ -112,7 +112,7 @@ def test_cancel_a_queued_job(client):
     job = client.post("/api/solves", json={"model": "reduced", "condition": {"mass": 2.0}}).json()
     cancelled = client.delete(f"/api/solves/{job['id']}")
     assert cancelled.status_code == 200 and cancelled.json()["state"] == "cancelled"
-    assert client.delete(f"/api/solves/{job['id']}").status_code == 200
+    assert client.delete(f"/api/solves/{job['id']}").status_code == 409  # the docs: only a queued job
     running = client.post("/api/solves", json={"model": "reduced", "condition": {"mass": 2.5}}).json()
     client.app.state.store.claim_job("test")
     assert client.delete(f"/api/solves/{running['id']}").status_code == 409

@@ -133,11 +133,13 @@ def test_jobs_dedupe_by_key_cap_per_client_and_requeue(store):
 
 def test_cancel_only_queued_jobs(store):
     job, _ = store.submit_job("solve", "k", {})
-    assert store.cancel_job(job["id"])["state"] == "cancelled"
+    cancelled, changed = store.cancel_job(job["id"])
+    assert cancelled["state"] == "cancelled" and changed
+    assert store.cancel_job(job["id"]) == (cancelled, False)  # once only
     running, _ = store.submit_job("solve", "r", {})
     store.claim_job("test")
-    assert store.cancel_job(running["id"])["state"] == "running"
-    assert store.cancel_job(999) is None
+    assert store.cancel_job(running["id"])[0]["state"] == "running"
+    assert store.cancel_job(999) == (None, False)
 
 
 def test_shipping_and_merging_into_a_user_copy(tmp_path, solved):

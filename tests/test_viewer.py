@@ -198,7 +198,7 @@ def stored_db(tmp_path, reduced_result):
 
 def test_viewer_routes_select_a_stored_motion(stored_db, reduced_result):
     rec = RecordingViewer()
-    with TestClient(create_app(stored_db, workers=0, viewer=rec)) as client:
+    with TestClient(create_app(stored_db, workers=0, viewer=rec), base_url="http://127.0.0.1") as client:
         assert client.get("/api/viewer").json() == {"url": rec.url, "port": 9, "selected": None}
         body = {"model": "reduced", "condition": {"torque_scale": 1.0, "bos_scale": 1.5, "mass": 0.6}}
         r = client.post("/api/viewer/select", json=body)
@@ -212,7 +212,7 @@ def test_viewer_routes_select_a_stored_motion(stored_db, reduced_result):
 
 
 def test_viewer_routes_without_a_viewer_answer_404(stored_db):
-    with TestClient(create_app(stored_db, workers=0)) as client:
+    with TestClient(create_app(stored_db, workers=0), base_url="http://127.0.0.1") as client:
         assert client.get("/api/viewer").status_code == 404
         body = {"model": "reduced", "condition": {"torque_scale": 1.0, "bos_scale": 1.5, "mass": 0.6}}
         assert client.post("/api/viewer/select", json=body).status_code == 404

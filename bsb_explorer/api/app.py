@@ -15,8 +15,9 @@ from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
+import orjson
 import plotly
-from fastapi import Depends, FastAPI, Request
+from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, Response
@@ -27,7 +28,8 @@ from ..conditions import MODELS
 from ..jobs import JobQueue, make_executor
 from ..store import ModelUnavailable, Store
 from . import routes_bsb, routes_jobs, routes_lifting, routes_op3
-from .deps import OrjsonResponse, require_token
+from .deps import OrjsonResponse
+from .guard import LOOPBACK_NAMES, MAX_BODY, Guard
 
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 # Recent FastAPI traces, meters and logs every request through OpenTelemetry unless told not to, which
@@ -35,6 +37,10 @@ PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 NO_TELEMETRY = ({"telemetry": {"tracing": False, "metrics": False, "logs": False, "operation_spans": False}}
                 if "telemetry" in inspect.signature(FastAPI.__init__).parameters else {})
 MAX_QUEUED_PER_CLIENT = 50
+# A 422 names every bad field but echoes only short inputs, and at most this many errors: an answer
+# must not grow with what was sent.
+MAX_ERRORS = 20
+MAX_ECHO_CHARS = 80
 
 
 def _renderable(obj: Any) -> Any:
@@ -46,6 +52,15 @@ def _renderable(obj: Any) -> Any:
     if isinstance(obj, float) and not math.isfinite(obj) or isinstance(obj, int) and not -2**63 <= obj < 2**64:
         return str(obj)
     return obj
+
+
+def _brief(error: dict) -> dict:
+    """A validation error with its `input` left out where that is long (a padding field, a huge
+    object); the location and message name the field."""
+    error = dict(error)
+    if "input" in error and len(orjson.dumps(_renderable(error["input"]), default=str)) > MAX_ECHO_CHARS:
+        del error["input"]
+    return error
 
 
 class PageFiles(StaticFiles):
@@ -64,10 +79,13 @@ class PageFiles(StaticFiles):
 
 def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: str | None = None,
                token: str | None = None, viewer: Any = None, *,
-               max_queued_per_client: int = MAX_QUEUED_PER_CLIENT) -> FastAPI:
+               max_queued_per_client: int = MAX_QUEUED_PER_CLIENT,
+               allowed_hosts: Any = LOOPBACK_NAMES, max_body: int = MAX_BODY) -> FastAPI:
     """The app over the database at `db_path`, running jobs on `workers` local processes (None: one per
     core; 0: none, jobs only queue) or the Dask cluster at `dask_scheduler`. With a `token`, POST and
-    DELETE need `Authorization: Bearer <token>`. `viewer` is the 3D view the viewer routes drive."""
+    DELETE need `Authorization: Bearer <token>`. `viewer` is the 3D view the viewer routes drive.
+    Requests for a Host name not in `allowed_hosts` (None: any) and bodies over `max_body` bytes are
+    refused before the app sees them (api/guard.py)."""
     store = Store(db_path)
     queue = JobQueue(store)
 
@@ -100,21 +118,22 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
     async def invalid(request: Request, exc: RequestValidationError) -> Response:
         # FastAPI's own handler fails to render the inf, nan or huge integer it is rejecting (a 500
         # for a 422): echo such inputs as text.
-        return OrjsonResponse({"detail": _renderable(jsonable_encoder(exc.errors()))}, status_code=422)
+        errors = [_brief(e) for e in exc.errors()[:MAX_ERRORS]]
+        return OrjsonResponse({"detail": _renderable(jsonable_encoder(errors))}, status_code=422)
 
     @app.exception_handler(ModelUnavailable)
     async def model_unavailable(request: Request, exc: ModelUnavailable) -> Response:
         return OrjsonResponse({"detail": str(exc)}, status_code=404)
 
-    writes = [Depends(require_token)]
-    for module in (routes_bsb, routes_op3, routes_lifting):
+    # The write token, the Host allow-list and the body limit are checked in front of routing.
+    app.add_middleware(Guard, token=token, allowed_hosts=allowed_hosts, max_body=max_body)
+    for module in (routes_bsb, routes_op3, routes_lifting, routes_jobs):
         app.include_router(module.router)
-    app.include_router(routes_jobs.router, dependencies=writes)
     # The dashboard's viewer routes, where that module is part of the build.
     if importlib.util.find_spec(f"{__package__}.routes_viewer") is not None:
         from . import routes_viewer
 
-        app.include_router(routes_viewer.router, dependencies=writes)
+        app.include_router(routes_viewer.router)
 
     @app.get("/static/plotly.min.js", include_in_schema=False)
     async def plotly_js() -> Response:

@@ -1,15 +1,14 @@
-"""What the routers share: the store and queue of the app, the write token, the client's identity and
-the responses built from cached, pre-serialised JSON (with ETag / 304)."""
+"""What the routers share: the store and queue of the app, the client's identity, query strings read
+through the schemas, and the responses built from cached, pre-serialised JSON (with ETag / 304)."""
 
 from __future__ import annotations
 
-import secrets
 from functools import lru_cache
 from typing import Annotated, Any, TypeVar
 from urllib.parse import parse_qsl
 
 import orjson
-from fastapi import Depends, HTTPException, Request
+from fastapi import Depends, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, ValidationError
@@ -18,7 +17,6 @@ from ..jobs import JobQueue
 from ..store import Cached, Store
 
 HINT = "POST /api/solves"
-READ_METHODS = ("GET", "HEAD", "OPTIONS")
 
 
 class OrjsonResponse(JSONResponse):
@@ -38,20 +36,9 @@ async def get_queue(request: Request) -> JobQueue:
 
 
 async def client_id(request: Request) -> str:
-    """Who is asking, for the per-client cap on queued jobs."""
+    """Who is asking, for the per-client cap on queued jobs: the peer address, which uvicorn takes
+    from X-Forwarded-For only when the peer is a proxy named by --forwarded-allow-ips."""
     return request.client.host if request.client else "unknown"
-
-
-async def require_token(request: Request) -> None:
-    """Writes (POST, DELETE) need `Authorization: Bearer <token>` when the app has a token, which the
-    server sets when it listens beyond loopback; reads never do."""
-    token: str | None = request.app.state.token
-    if token is None or request.method in READ_METHODS:
-        return
-    given = request.headers.get("authorization", "").encode()
-    if not secrets.compare_digest(given, f"Bearer {token}".encode()):
-        raise HTTPException(401, "a token is required: Authorization: Bearer <token>",
-                            headers={"WWW-Authenticate": "Bearer"})
 
 
 StoreDep = Annotated[Store, Depends(get_store)]
@@ -90,8 +77,15 @@ Q = TypeVar("Q", bound=BaseModel)
 
 @lru_cache(maxsize=4096)
 def _validated(model: type[Q], query_string: str) -> Q | tuple:
+    pairs = parse_qsl(query_string, keep_blank_values=True)
+    fields = dict(pairs)
+    if len(fields) < len(pairs):  # a parameter given twice: which one was meant is not ours to guess
+        seen: set[str] = set()
+        repeated = [name for name, _ in pairs if name in seen or seen.add(name)]
+        return tuple({"type": "repeated_parameter", "loc": (name,), "msg": "given more than once", "input": None}
+                     for name in dict.fromkeys(repeated))
     try:
-        return model.model_validate(dict(parse_qsl(query_string, keep_blank_values=True)))
+        return model.model_validate(fields)
     except ValidationError as e:
         return tuple(e.errors(include_url=False))
 

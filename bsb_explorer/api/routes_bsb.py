@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import typing
 from functools import lru_cache
-from typing import Annotated, Literal
+from typing import Literal
 
-from fastapi import APIRouter, Query, Request
+from fastapi import APIRouter, Request
 from fastapi.responses import Response
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
@@ -24,9 +24,10 @@ NOT_STORED = {404: {"model": Missing, "description": "not stored; queue it with 
 
 @router.get("/health", response_model=Health)
 def health(store: StoreDep) -> Response:
-    """Liveness, the database in use and what it holds."""
+    """Liveness, the database in use (its file name: where it lies is no business of a client) and
+    what it holds."""
     counts = store.counts()
-    return OrjsonResponse({"status": "ok", "db": str(store.path), "results": sum(counts["results"].values()),
+    return OrjsonResponse({"status": "ok", "db": store.path.name, "results": sum(counts["results"].values()),
                            "jobs": counts["jobs"], "models": counts["results"]})
 
 
@@ -100,9 +101,11 @@ async def summary(request: Request) -> Response:
     return cached_response(request, cached, "no summary")
 
 
-@router.get("/export", responses={200: {"content": {"text/csv": {}, "application/json": {}}}})
-def export(query: Annotated[ExportQuery, Query()], store: StoreDep) -> Response:
+@router.get("/export", responses={200: {"content": {"text/csv": {}, "application/json": {}}}},
+            openapi_extra=query_openapi(ExportQuery))
+def export(request: Request, store: StoreDep) -> Response:
     """Stored points of one model (no trajectories), filtered like the curve route, as CSV or JSON."""
+    query = read_query(request, ExportQuery)
     rows = store.export_rows(query.model, query.filters())
     if query.format == "json":
         return OrjsonResponse({"rows": rows})

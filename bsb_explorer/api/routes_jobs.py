@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Path, Query, Request
+from fastapi import APIRouter, Path, Request
 from fastapi.responses import Response
 
 from ..store import QueueFull, Store
-from .deps import ClientDep, OrjsonResponse, QueueDep, StoreDep
+from .deps import ClientDep, OrjsonResponse, QueueDep, StoreDep, query_openapi, read_query
 from .schemas import Job, Jobs, JobsQuery, Missing, ReducedSweep, SolveRequest
 
 router = APIRouter(prefix="/api", tags=["solves"])
@@ -57,9 +57,10 @@ def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDe
     return OrjsonResponse(job_view(store, job, with_result=False), status_code=202)
 
 
-@router.get("/solves", response_model=Jobs)
-def list_jobs(query: Annotated[JobsQuery, Query()], store: StoreDep) -> Response:
+@router.get("/solves", response_model=Jobs, openapi_extra=query_openapi(JobsQuery))
+def list_jobs(request: Request, store: StoreDep) -> Response:
     """The newest jobs (without results), optionally in one state."""
+    query = read_query(request, JobsQuery)
     jobs = store.jobs(query.state, query.limit)
     return OrjsonResponse({"jobs": [job_view(store, j, with_result=False) for j in jobs]})
 
@@ -77,10 +78,10 @@ def get_job(job_id: JobId, store: StoreDep) -> Response:
                responses={**UNKNOWN, 401: {"model": Missing}, 409: {"model": Missing, "description": "not queued"}})
 def cancel(job_id: JobId, store: StoreDep) -> Response:
     """Cancel a queued job (a running one runs to its end)."""
-    job = store.cancel_job(job_id)
+    job, cancelled = store.cancel_job(job_id)
     if job is None:
         return OrjsonResponse({"detail": f"no job {job_id}"}, status_code=404)
-    if job["state"] != "cancelled":
+    if not cancelled:
         return OrjsonResponse({"detail": f"job {job_id} is {job['state']}; only a queued job can be cancelled"},
                               status_code=409)
     return OrjsonResponse(job_view(store, job, with_result=False))

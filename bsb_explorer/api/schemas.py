@@ -3,7 +3,9 @@ response models that document it in the OpenAPI.
 
 Ranges and types come from the condition models of `bsb_explorer.conditions`; the query models here
 are those conditions with a parameter left out (the one a curve runs along) or made optional (export
-filters). Every model forbids unknown fields, so a misspelt parameter is a 422 naming it.
+filters). Every model forbids unknown fields, so a misspelt parameter is a 422 naming it. Bodies are
+validated strictly: a JSON number is a number (an integer is a float), but "0.5" or true is not; query
+strings are text, so the query models convert.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from ..conditions import MODELS, LiftingCondition, Op3Condition, ReducedConditio
 from ..store import JOB_STATES
 
 STRICT = ConfigDict(extra="forbid", frozen=True)
+BODY = ConfigDict(extra="forbid", frozen=True, strict=True)
 ModelName = Literal["reduced", "op3", "lifting"]
 
 
@@ -24,9 +27,17 @@ def _fields(model: type[BaseModel], names: tuple[str, ...]) -> dict[str, Any]:
     return {n: (model.model_fields[n].annotation, model.model_fields[n]) for n in names}
 
 
-def derive(name: str, model: type[BaseModel], keep: tuple[str, ...], doc: str, **extra: Any) -> type[BaseModel]:
+def derive(name: str, model: type[BaseModel], keep: tuple[str, ...], doc: str, config: ConfigDict = STRICT,
+           **extra: Any) -> type[BaseModel]:
     """A model of `model`'s fields `keep` (plus `extra` create_model fields)."""
-    return create_model(name, __config__=STRICT, __doc__=doc, **extra, **_fields(model, keep))
+    return create_model(name, __config__=config, __doc__=doc, **extra, **_fields(model, keep))
+
+
+def body_model(model: type[BaseModel]) -> type[BaseModel]:
+    """`model` (a condition) as a request body takes it: validated strictly, no bool or text for a
+    number. A subclass, so handlers get a condition with its key()."""
+    return type(model.__name__, (model,), {"model_config": BODY, "__doc__": model.__doc__,
+                                           "__module__": __name__})
 
 
 # -- queries --------------------------------------------------------------------------------------
@@ -89,11 +100,12 @@ class JobsQuery(BaseModel):
 
 ReducedSweepCondition = derive("ReducedSweepCondition", ReducedCondition,
                                ("model", "torque_scale", "bos_scale", "direction"),
-                               "A reduced-model sweep over the object mass.")
+                               "A reduced-model sweep over the object mass.", config=BODY)
+ReducedBody, Op3Body, LiftingBody = (body_model(m) for m in (ReducedCondition, Op3Condition, LiftingCondition))
 
 
 class _Solve(BaseModel):
-    model_config = STRICT
+    model_config = BODY
 
 
 class ReducedSolve(_Solve):
@@ -101,7 +113,7 @@ class ReducedSolve(_Solve):
 
     model: Literal["reduced"]
     sweep: Literal[False] = False
-    condition: ReducedCondition
+    condition: ReducedBody
 
 
 class ReducedSweep(_Solve):
@@ -117,7 +129,7 @@ class Op3Solve(_Solve):
 
     model: Literal["op3"]
     sweep: Literal[False] = False
-    condition: Op3Condition
+    condition: Op3Body
 
 
 class LiftingSolve(_Solve):
@@ -125,7 +137,7 @@ class LiftingSolve(_Solve):
 
     model: Literal["lifting"]
     sweep: Literal[False] = False
-    condition: LiftingCondition
+    condition: LiftingBody
 
 
 def _request_tag(body: Any) -> str | None:
