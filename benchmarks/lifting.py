@@ -14,6 +14,8 @@ import argparse
 import json
 import time
 
+from bsb_explorer import engine
+from bsb_explorer.conditions import LiftingCondition
 from bsb_explorer.problems import lifting
 
 CASES = (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb"))
@@ -33,7 +35,7 @@ def main() -> None:
     results = []
     for task, constraint in CASES:
         start = time.perf_counter()
-        r = lifting.lift(task, args.mass, constraint)
+        r = engine.solve(LiftingCondition(task=task, mass=args.mass, constraint=constraint))
         wall = time.perf_counter() - start
         s = r["standing_state"] or {}
         print(f"\n{task} / {constraint}: feasible {r['feasible']}, cost {r['cost']:.4f} N^2 m^2 s, "
@@ -44,7 +46,8 @@ def main() -> None:
             print(f"  {p['name']:<15} {p['status']:<28} {p['iterations']:4d} it  solve {p['solve_time_s']:6.2f} s  "
                   f"cost {p['cost']}")
         results.append(r)
-    builds = ", ".join(f"{name} x{n}: {phase.build_time_s:.2f} s" for (name, n), phase in lifting.built_phases().items())
+    phases = lifting.built_phases().items()
+    builds = ", ".join(f"{name} x{n}: {phase.build_time_s:.2f} s" for (name, n), phase in phases)
     print(f"\nbuilt phase NLPs (name x knot intervals): {builds}")
     for v in args.probe:
         r = lifting.solve_task("hold", args.mass, "bsb", probe_velocity=v)

@@ -25,7 +25,8 @@ PAINTED = "() => new Promise((painted) => requestAnimationFrame(() => setTimeout
 # (the page's bsb:rendered event, then PAINTED).
 MOVE = f"""async ([id, value]) => {{
   const el = document.getElementById(id);
-  const drawn = new Promise((done) => document.addEventListener('bsb:rendered', (e) => done(e.detail), {{ once: true }}));
+  const drawn = new Promise((done) =>
+    document.addEventListener('bsb:rendered', (e) => done(e.detail), {{ once: true }}));
   const t0 = performance.now();
   el.value = value;
   el.dispatchEvent(new Event('input', {{ bubbles: true }}));
@@ -52,7 +53,8 @@ CAUGHT_UP = f"""async ([id, value]) => {{
 
 # Time from the start of navigation to every panel drawn and painted.
 FIRST_RENDER = f"""async () => {{
-  if (document.body.dataset.ready !== '1') await new Promise((ready) => document.addEventListener('bsb:ready', ready, {{ once: true }}));
+  if (document.body.dataset.ready !== '1')
+    await new Promise((ready) => document.addEventListener('bsb:ready', ready, {{ once: true }}));
   await ({PAINTED})();
   return performance.now();
 }}"""

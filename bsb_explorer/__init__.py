@@ -1,11 +1,30 @@
 """bsb-explorer: balanced state boundaries of a humanoid holding an object.
 
-The public surface is small: validated conditions, one `solve` for every model, and the sweeps.
+The public surface is small: validated conditions, one `solve` for every model, and the sweeps. The
+names load on first use (PEP 562), so importing the package (a read-only route, `summary`) loads no
+solver.
 """
 
-from .conditions import LiftingCondition, Op3Condition, ReducedCondition
-from .engine import settings, solve
-from .sweeps import sweep_reduced, table1
+from __future__ import annotations
 
-__all__ = ["LiftingCondition", "Op3Condition", "ReducedCondition", "settings", "solve", "sweep_reduced", "table1"]
+import importlib
+from typing import Any
+
+_PUBLIC = {
+    "LiftingCondition": "conditions", "Op3Condition": "conditions", "ReducedCondition": "conditions",
+    "settings": "engine", "solve": "engine", "sweep_reduced": "sweeps", "table1": "sweeps",
+}
+__all__ = list(_PUBLIC)
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _PUBLIC:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+    globals()[name] = value  # the next access skips this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_PUBLIC])

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import orjson
 from pydantic import ValidationError
 
+from . import registry
 from .conditions import Op3Condition, ReducedCondition
 
 EXIT_BAD_INPUT = 2
@@ -40,10 +41,9 @@ def _condition(cls, fields: dict, flags: dict[str, str]):
         raise BadInput(f"{flags.get(field, field)}: {first['msg']}") from None
 
 
-REDUCED_FLAGS = {"torque_scale": "--torque-scale", "bos_scale": "--bos-scale", "mass": "--mass",
-                 "direction": "--direction"}
-OP3_FLAGS = {"mass": "--mass", "hip_height": "--hip-height", "step_length": "--step-length",
-             "com_x": "--com-x", "direction": "--direction", "masses": "--masses"}
+def _flags(cls) -> dict[str, str]:
+    """The --flag of each parameter of a condition type: its name with dashes."""
+    return {n: "--" + n.replace("_", "-") for n in cls.model_fields if n != "model"}
 
 
 def _progress_bar(description: str):
@@ -78,14 +78,9 @@ def _description(args: argparse.Namespace) -> str | None:
 def cmd_solve(args: argparse.Namespace) -> None:
     from . import engine
 
-    if args.model == "reduced":
-        fields = {"torque_scale": args.torque_scale, "bos_scale": args.bos_scale, "mass": args.mass,
-                  "direction": args.direction}
-        condition = _condition(ReducedCondition, fields, REDUCED_FLAGS)
-    else:
-        fields = {"mass": args.mass, "hip_height": args.hip_height, "step_length": args.step_length,
-                  "com_x": args.com_x, "direction": args.direction, "masses": _description(args)}
-        condition = _condition(Op3Condition, fields, OP3_FLAGS)
+    family = registry.get(args.model)
+    fields = {n: _description(args) if n == "masses" else getattr(args, n) for n in family.parameters()}
+    condition = _condition(family.condition, fields, _flags(family.condition))
     result = engine.solve(condition)
 
     def text() -> str:
@@ -103,7 +98,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
         from .sweeps import sweep_reduced
 
         fields = {"torque_scale": args.torque_scale, "bos_scale": args.bos_scale, "direction": args.direction}
-        condition = _condition(ReducedCondition, fields, REDUCED_FLAGS)
+        condition = _condition(ReducedCondition, fields, _flags(ReducedCondition))
         if not 0.0 < args.mass_step <= 1.0:
             raise BadInput("--mass-step: must be in (0, 1] kg")
         bar, update = _progress_bar("sweep")
@@ -120,7 +115,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
         kind, value = ("basin", args.mass) if args.basin else ("height", args.step_length or 0.0)
         fields = {"mass": value if args.basin else 0.0, "step_length": 0.0 if args.basin else value,
                   "direction": args.direction, "masses": _description(args)}
-        condition = _condition(Op3Condition, fields, OP3_FLAGS)
+        condition = _condition(Op3Condition, fields, _flags(Op3Condition))
         if args.basin and args.mass is None:
             raise BadInput("--mass: a basin sweep needs the object mass")
         sweep = stored_sweep(kind, value, condition.direction, condition.masses, db=args.db,
@@ -170,7 +165,8 @@ def cmd_lift(args: argparse.Namespace) -> None:
     def text() -> str:
         state = result.get("standing_state") or {}
         phases = ", ".join(f"{p['name']}: {p['status']}" for p in result.get("phases", []))
-        return (f"lift {condition.task} ({condition.constraint}, {condition.mass} kg): feasible={result.get('feasible')} "
+        return (f"lift {condition.task} ({condition.constraint}, {condition.mass} kg): "
+                f"feasible={result.get('feasible')} "
                 f"cost={result.get('cost')} standing inside BSB={state.get('inside_bsb')}  [{phases}]")
 
     _emit(result, args.json, text)
@@ -242,7 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
         return p
 
     def condition_args(p: argparse.ArgumentParser, with_mass: bool) -> None:
-        p.add_argument("model", choices=["reduced", "op3"])
+        p.add_argument("model", choices=[f.name for f in registry.families() if f.cli_solve])
         p.add_argument("--torque-scale", type=float, help="reduced: torque limit / 3.56 N m")
         p.add_argument("--bos-scale", type=float, help="reduced: BoS / 0.127 m")
         if with_mass:
@@ -294,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Host names the server answers to beside loopback names and the --host name")
     p = command("precompute", cmd_precompute, "Build the precomputed database.")
     p.add_argument("--db")
-    p.add_argument("--suite", choices=["reduced", "op3", "lifting", "all"], default="reduced")
+    p.add_argument("--suite", choices=[*registry.names(), "all"], default="reduced")
     p.add_argument("--workers", type=int)
     p.add_argument("--dask-scheduler")
     p = command("summary", cmd_summary, "Critical and transition masses of every stored condition.")
@@ -302,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("export", cmd_export, "Export stored results.")
     p.add_argument("--db")
     p.add_argument("--format", choices=["csv", "json"], default="csv")
-    p.add_argument("--model", choices=["reduced", "op3", "lifting"], default="reduced")
+    p.add_argument("--model", choices=list(registry.names()), default="reduced")
     return parser
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator
 
@@ -38,7 +38,9 @@ def canonical(value: float) -> float:
     return round(value, 9) + 0.0
 
 
-class _Condition(BaseModel):
+class Condition(BaseModel):
+    """A frozen, validated condition of one family; `key()` is what its results are stored under."""
+
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     @field_validator("*", mode="after")
@@ -52,7 +54,7 @@ class _Condition(BaseModel):
         return {k: (canonical(v) if isinstance(v, float) else v) for k, v in self.model_dump().items()}
 
 
-class ReducedCondition(_Condition):
+class ReducedCondition(Condition):
     """One BSB point of the 2-DoF reduced-order mechanism (paper Sec. 4.2)."""
 
     model: Literal["reduced"] = "reduced"
@@ -62,7 +64,7 @@ class ReducedCondition(_Condition):
     direction: Direction = "forward"
 
 
-class Op3Condition(_Condition):
+class Op3Condition(Condition):
     """One BSB point of the sagittal OP3 model (paper Sec. 4.1, 7.2)."""
 
     model: Literal["op3"] = "op3"
@@ -77,7 +79,7 @@ class Op3Condition(_Condition):
     masses: Description = "paper"
 
 
-class LiftingCondition(_Condition):
+class LiftingCondition(Condition):
     """One lifting trajectory optimisation (paper Sec. 6, 8)."""
 
     model: Literal["lifting"] = "lifting"
@@ -86,21 +88,17 @@ class LiftingCondition(_Condition):
     constraint: Literal["bsb", "cop-margin"] = "bsb"
 
 
-Condition = Annotated[Union[ReducedCondition, Op3Condition, LiftingCondition], Field(discriminator="model")]
-MODELS = {"reduced": ReducedCondition, "op3": Op3Condition, "lifting": LiftingCondition}
-
-
-def parse_condition(model: str, fields: dict) -> _Condition:
-    """Validate `fields` as a condition of `model`; raises KeyError for an unknown model."""
-    return MODELS[model](**fields)
-
-
 def stable_hash(obj: object) -> str:
     """A short, order-independent hash of a JSON-able object."""
     text = json.dumps(obj, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def condition_hash(condition: _Condition, settings: dict) -> str:
+def condition_hash(condition: Condition, settings: dict) -> str:
     """The storage key of one solve: the condition together with the solver settings."""
     return stable_hash({"condition": condition.key(), "settings": settings})
+
+
+def stamp(result: dict, condition: Condition, solver_settings: dict) -> dict:
+    """A result with the condition and the hash of the settings it was solved with: its storage key."""
+    return {**result, "condition": condition.key(), "settings_hash": stable_hash(solver_settings)}

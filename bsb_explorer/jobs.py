@@ -16,7 +16,6 @@ precompute sweeps use the same path.
 from __future__ import annotations
 
 import ctypes
-import importlib
 import logging
 import multiprocessing as mp
 import os
@@ -32,7 +31,8 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any, Protocol
 
-from .conditions import parse_condition
+from . import registry
+from .family import resolve
 from .store import ACTIVE_STATES, Store
 
 log = logging.getLogger(__name__)
@@ -44,22 +44,16 @@ def solve_task(payload: dict, progress: Progress) -> dict:
     """One NLP: `engine.solve` of the payload's condition."""
     from . import engine
 
-    return engine.solve(parse_condition(payload["model"], payload["condition"]))
+    family = registry.ensure(payload["model"], payload.get("family"))
+    return engine.solve(family.parse(payload["condition"]))
 
 
 def sweep_task(payload: dict, progress: Progress) -> dict:
-    """A sweep over the object mass of one condition (`sweeps.sweep_reduced`, `sweeps_op3.chain_sweep`)."""
-    from . import sweeps
-    from .precompute import MASS_STEP
-
-    c = payload["condition"]
-    if payload["model"] == "op3":
-        from .sweeps_op3 import chain_sweep
-
-        return chain_sweep(c, progress)
-    if payload["model"] != "reduced":
-        raise ValueError(f"no sweep for model {payload['model']!r}")
-    return sweeps.sweep_reduced(c["torque_scale"], c["bos_scale"], c["direction"], MASS_STEP, progress)
+    """A sweep over the object mass of one fixed condition: the family's own sweep (`Family.sweep`)."""
+    family = registry.ensure(payload["model"], payload.get("family"))
+    if family.sweep is None:
+        raise ValueError(f"no sweep for model {family.name!r}")
+    return resolve(family.sweep)(payload["condition"], progress)
 
 
 @dataclass(frozen=True)
@@ -84,8 +78,7 @@ def register_test_kind(name: str, target: str, timeout_s: float = 60.0) -> None:
 
 
 def _call(target: str, payload: dict, progress: Progress) -> dict:
-    module, _, function = target.partition(":")
-    return getattr(importlib.import_module(module), function)(payload, progress)
+    return resolve(target)(payload, progress)
 
 
 class JobFailed(Exception):
@@ -334,12 +327,14 @@ class JobQueue:
 
     def submit_solve(self, condition: Any, **options: Any) -> tuple[dict, bool]:
         """Queue one solve of a validated condition."""
-        payload = {"model": condition.model, "condition": condition.key()}
+        payload = {"model": condition.model, "family": registry.get(condition.model).module,
+                   "condition": condition.key()}
         return self.submit("solve", self.store.result_key(condition), payload, condition.model, **options)
 
     def submit_sweep(self, model: str, fixed: dict, **options: Any) -> tuple[dict, bool]:
         """Queue a sweep over the object mass of the condition `fixed` (all but the mass)."""
-        payload = {"model": model, "condition": self.store.curve_condition(model, fixed)}
+        payload = {"model": model, "family": registry.get(model).module,
+                   "condition": self.store.curve_condition(model, fixed)}
         return self.submit("sweep", self.store.curve_key(model, fixed), payload, model, **options)
 
     # -- running

@@ -5,8 +5,9 @@ Tables (schema version in `PRAGMA user_version`, upgraded by `_MIGRATIONS`):
   condition parameter as its own column, the outcome (velocity, success, status, iterations, solve
   time, active constraints, momentum rates, onset CoM) and the trajectory and pose as a compressed
   orjson blob (`blobs`: zlib, or zstd with a dictionary of its model trained when the file is
-  shipped). The settings hash is a column too, and every query filters on the engine's current one,
-  so results of different solver settings never mix.
+  shipped). The settings hash is a column too, and every query filters on the current one (the
+  families' pure-data settings, or whatever settings the store is given), so results of different
+  solver settings never mix.
 - `curves`: the summary of one sweep (transition, critical mass, ...), keyed like results but without
   the swept parameter; a curve row means the sweep finished.
 - `jobs`: the durable solve queue (see jobs.py for how it runs).
@@ -40,8 +41,8 @@ import orjson
 import sqlite_utils
 import zstandard
 
-from . import blobs
-from .conditions import MODELS, condition_hash, parse_condition, stable_hash
+from . import blobs, registry
+from .conditions import condition_hash, stable_hash
 
 SCHEMA_VERSION = 2
 JOB_STATES = ("queued", "running", "done", "failed", "cancelled")
@@ -101,8 +102,8 @@ def condition_columns() -> dict[str, type]:
     """Every condition parameter of every model and its column type (float or str), read from the
     pydantic models so a new parameter gets its column without a hand-written migration."""
     columns: dict[str, type] = {}
-    for model in MODELS.values():
-        for name, field in model.model_fields.items():
+    for family in registry.families():
+        for name, field in family.condition.model_fields.items():
             if name != "model":
                 columns[name] = float if float in (field.annotation, *typing.get_args(field.annotation)) else str
     return columns
@@ -147,7 +148,7 @@ assert len(_MIGRATIONS) == SCHEMA_VERSION
 def rows_to_csv(rows: list[dict], model: str) -> str:
     """`Store.export_rows` as CSV text (a header only when there are no rows)."""
     text = io.StringIO()
-    columns = list(rows[0]) if rows else ["model", *(n for n in MODELS[model].model_fields if n != "model")]
+    columns = list(rows[0]) if rows else ["model", *registry.get(model).parameters()]
     writer = csv.DictWriter(text, columns, restval="", extrasaction="ignore")
     writer.writeheader()
     writer.writerows(rows)
@@ -155,7 +156,7 @@ def rows_to_csv(rows: list[dict], model: str) -> str:
 
 
 class ModelUnavailable(LookupError):
-    """A model whose solver is not in this build, so nothing of it can be stored or looked up."""
+    """A model no family of this build is registered for, so nothing of it can be stored or looked up."""
 
 
 class QueueFull(Exception):
@@ -254,8 +255,12 @@ def _outcome(row: dict) -> dict:
 class Store:
     """The results and jobs of one SQLite file; safe to share between threads (one connection each)."""
 
-    def __init__(self, path: str | Path, readonly: bool = False, cache_size: int = 2048) -> None:
+    def __init__(self, path: str | Path, readonly: bool = False, cache_size: int = 2048,
+                 settings: Callable[[str], dict] = registry.settings) -> None:
+        """The store of the file at `path`; `settings(model)` gives the solver settings whose hash the
+        store files new results under and serves (default: the registered families' own)."""
         self.path = Path(path)
+        self._solver_settings = settings
         self.readonly = readonly
         self._local = threading.local()
         self._connections: list[sqlite3.Connection] = []
@@ -334,16 +339,14 @@ class Store:
     # -- keys -------------------------------------------------------------------------------------
 
     def settings(self, model: str) -> tuple[dict, str]:
-        """The engine's current solver settings of `model` and their hash; raises ModelUnavailable
-        for a model whose solver is not part of this build yet."""
+        """The current solver settings of `model` and their hash; raises ModelUnavailable for a model
+        no family is registered for."""
         if model not in self._settings:
-            # Imported here: the engine pulls in CasADi, which a read-only `summary` never needs.
-            from . import engine
-
             try:
-                self._settings[model] = (engine.settings(model), engine.settings_hash(model))
-            except ImportError as e:
+                chosen = self._solver_settings(model)
+            except registry.UnknownFamily as e:
                 raise ModelUnavailable(f"model {model!r} is not available in this build ({e})") from None
+            self._settings[model] = (chosen, stable_hash(chosen))
         return self._settings[model]
 
     def available(self, model: str) -> bool:
@@ -362,7 +365,7 @@ class Store:
     def curve_condition(model: str, fixed: dict) -> dict:
         """The condition of a sweep over the object mass: every parameter but the mass, defaults filled
         in and rounded, so the same sweep has one form however it was asked for."""
-        condition = parse_condition(model, {k: v for k, v in fixed.items() if k != "model"}).key()
+        condition = registry.parse_condition(model, {k: v for k, v in fixed.items() if k != "model"}).key()
         del condition["mass"]
         return condition
 
@@ -373,13 +376,13 @@ class Store:
     @staticmethod
     def rounded(model: str, fields: dict) -> dict:
         """`fields` rounded as the condition's own key() does, so they compare equal to stored columns."""
-        full = parse_condition(model, {k: v for k, v in fields.items() if k != "model"}).key()
+        full = registry.parse_condition(model, {k: v for k, v in fields.items() if k != "model"}).key()
         return {k: full[k] for k in fields if k != "model"} | {"model": model}
 
     # -- results ----------------------------------------------------------------------------------
 
     def _result_row(self, result: dict) -> dict:
-        condition = parse_condition(result["model"], {k: v for k, v in result["condition"].items() if k != "model"})
+        condition = registry.parse_condition(result["model"], result["condition"])
         expected = self.settings(condition.model)[1]
         if result["settings_hash"] != expected:
             raise ValueError(f"result solved with settings {result['settings_hash']}, the engine's are {expected}")
@@ -426,7 +429,7 @@ class Store:
     def _decode(self, row: dict) -> dict:
         """A stored row back as the result dict it was stored from."""
         model = row["model"]
-        names = [n for n in MODELS[model].model_fields if n != "model"]
+        names = registry.get(model).parameters()
         _outcome(row)
         out = {"model": model, "condition": {"model": model, **{n: row[n] for n in names}},
                "settings_hash": row["settings_hash"], **{k: row[k] for k in POINT_FIELDS}}
@@ -522,7 +525,9 @@ class Store:
         """One row per finished sweep under current settings: its fixed condition and summary."""
         out = []
         for (model,) in self.db.execute("SELECT DISTINCT model FROM curves").fetchall():
-            names = [n for n in MODELS[model].model_fields if n != "model"]
+            if model not in registry.names():
+                continue  # a family this build does not register: nothing of it is served
+            names = registry.get(model).parameters()
             rows = self.db.execute(
                 f"SELECT {_q(*names)}, summary FROM curves WHERE model = ? AND settings_hash = ? ORDER BY {_q(*names)}",
                 [model, self.settings(model)[1]],
@@ -535,7 +540,7 @@ class Store:
     def export_rows(self, model: str, filters: dict) -> list[dict]:
         """Flat rows of stored points of `model` for CSV/JSON export: condition columns, outcome, and
         one column per active-constraint flag and momentum rate (`active.cop`, `momentum_rates.Hdot`)."""
-        names = tuple(n for n in MODELS[model].model_fields if n != "model")
+        names = registry.get(model).parameters()
         rows = self.points(model, filters, order_by=names, axes=("model", *names), extra=("settings_hash",))
         for row in rows:
             for k in _OUTCOME_JSON:
@@ -550,13 +555,18 @@ class Store:
         jobs = dict(self.db.execute("SELECT state, count(*) FROM jobs GROUP BY state").fetchall())
         return {"results": results, "curves": curves, "jobs": {s: jobs.get(s, 0) for s in JOB_STATES}}
 
+    def solve_seconds(self, model: str) -> float:
+        """The summed solve time of `model`'s results under the current settings."""
+        where, params = self._current(model, {})
+        return self.db.execute(f"SELECT sum(solve_time_s) FROM results WHERE {where}", params).fetchone()[0] or 0.0
+
     def _current_counts(self, table: str) -> dict[str, int]:
         rows = self.db.execute(f"SELECT model, settings_hash, count(*) FROM {table} GROUP BY model, settings_hash")
         return {model: n for model, digest, n in rows.fetchall() if digest == self._current_hash(model)}
 
     def _current_hash(self, model: str) -> str | None:
         """The settings hash `model` is served under, None for a model this build does not solve."""
-        return self.settings(model)[1] if model in MODELS and self.available(model) else None
+        return self.settings(model)[1] if self.available(model) else None
 
     # -- response cache ---------------------------------------------------------------------------
 
@@ -709,7 +719,8 @@ class Store:
         self.close()
         self.db.execute("DELETE FROM jobs")
         # Results of superseded solver settings can never be served by this build: they only take space.
-        for model in {r[0] for r in self.db.execute("SELECT DISTINCT model FROM results UNION SELECT model FROM curves")}:
+        stored = self.db.execute("SELECT DISTINCT model FROM results UNION SELECT model FROM curves")
+        for model in {r[0] for r in stored}:
             current = self._current_hash(model)
             if current is None:  # which of its settings is current is not known here: keep them all
                 continue

@@ -12,16 +12,17 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from typing import Callable
 
 import numpy as np
 
 from .analysis.curve import bisect, first_true_bracket, golden_max, spurious_dips
 from .analysis.transition import analytic_transition_mass, static_holding_mass
-from .conditions import ReducedCondition
-from .engine import stamp
-from .problems.reduced_bsb import Discretisation, RawSolution, ReducedBSB, reduced_problem
+from .conditions import ReducedCondition, stamp
+from .family import MASS_STEP
+from .problems.reduced_bsb import RawSolution, ReducedBSB, reduced_problem
+from .problems.reduced_settings import Discretisation
 
 Progress = Callable[[int, int], None]
 TABLE1 = [(0.2, 1.0), (0.3, 1.0), (0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0), (2.0, 2.0)]
@@ -65,7 +66,7 @@ def sweep_reduced(
     torque_scale: float,
     bos_scale: float,
     direction: str = "forward",
-    mass_step: float = 0.05,
+    mass_step: float = MASS_STEP,
     progress: Progress | None = None,
     disc: Discretisation = Discretisation(),
 ) -> dict:
@@ -97,6 +98,11 @@ def sweep_reduced(
     return {"condition": condition, "points": points, "summary": summary, "solve_times_s": curve.solve_times}
 
 
+def sweep_over_mass(fixed: dict, progress: Progress | None = None) -> dict:
+    """The reduced family's sweep: `sweep_reduced` of a fixed condition on the precomputed mass grid."""
+    return sweep_reduced(fixed["torque_scale"], fixed["bos_scale"], fixed["direction"], MASS_STEP, progress)
+
+
 def _point(curve: _Curve, mass: float) -> dict:
     result = curve.problem.result(curve.best[mass])
     condition = ReducedCondition(
@@ -121,7 +127,8 @@ def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None,
 
     onset = [_onset_limits(problem, curve.best[m]) for m in grid]
     bracket = first_true_bracket(grid, [torque for torque, _ in onset])
-    first = problem.active_constraints(curve.best[grid[0]], problem.trajectory(curve.best[grid[0]], problem.sample_times))
+    lightest = curve.best[grid[0]]
+    first = problem.active_constraints(lightest, problem.trajectory(lightest, problem.sample_times))
     if onset[0][0] or (first["torque_any"] and not first["cop"]):
         transition = 0.0  # torque governs from m = 0, the CoP bound is not the limit (paper's "N/A" rows)
     elif bracket is None:

@@ -11,21 +11,19 @@ from __future__ import annotations
 
 import multiprocessing
 import sys
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
-from typing import Callable, Iterable, Sequence
 
 import numpy as np
 from tqdm import tqdm
 
-from bsb_explorer.conditions import Op3Condition, stable_hash
-from bsb_explorer.models import op3, op3_pose
-from bsb_explorer.engine import stamp
-from bsb_explorer.problems.op3_bsb import settings, solve_op3, without_multipliers
+from bsb_explorer.conditions import Op3Condition, stable_hash, stamp
+from bsb_explorer.problems.op3_bsb import solve_op3, without_multipliers
+from bsb_explorer.problems.op3_settings import BASIN_CHAIN_START, BASIN_COM_X, HIP_HEIGHTS, settings
 
 MASS_GRID = tuple(round(0.1 * i, 1) for i in range(16))
 """Object masses of Fig. 6: 0 to 1.5 kg in steps of 0.1 kg."""
-STEP_LENGTHS = (0.0, 0.5 * op3.FOOT_LENGTH)
 COM_Y_SAMPLE = 0.22
 """CoM height of the mass curve (Fig. 7), m."""
 BASIN_MASSES = (0.0, 0.6)
@@ -84,23 +82,24 @@ def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], No
 
 def height_chains(step_length: float, direction: str = "forward", masses: str = "paper",
                   mass_grid: Sequence[float] = MASS_GRID,
-                  hip_heights: Sequence[float] = op3_pose.HIP_HEIGHTS) -> list[list[Op3Condition]]:
+                  hip_heights: Sequence[float] = HIP_HEIGHTS) -> list[list[Op3Condition]]:
     """Fig. 6 and 8: one chain per hip height, along the mass."""
     return [[Op3Condition(mass=m, hip_height=h, step_length=step_length, direction=direction, masses=masses)
              for m in mass_grid] for h in hip_heights]
 
 
 def basin_chains(mass: float, masses: str = "paper", hip_height: float = 0.19,
-                 com_xs: Sequence[float] = op3_pose.BASIN_COM_X) -> list[list[Op3Condition]]:
-    """Fig. 9: one chain per direction along the initial CoM X, from the end op3_pose.BASIN_CHAIN_START
+                 com_xs: Sequence[float] = BASIN_COM_X) -> list[list[Op3Condition]]:
+    """Fig. 9: one chain per direction along the initial CoM X, from the end BASIN_CHAIN_START
     names. Started cold at the heel, the backward chain's first two points failed at 0 kg; carried
     there by warm starts from the toe, both solve."""
     xs = sorted(com_xs)
     return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, masses=masses)
-             for x in (xs if op3_pose.BASIN_CHAIN_START[d] == "heel" else xs[::-1])] for d in ("forward", "backward")]
+             for x in (xs if BASIN_CHAIN_START[d] == "heel" else xs[::-1])] for d in ("forward", "backward")]
 
 
-def polynomial_fit(x: Sequence[float], y: Sequence[float], degrees: Sequence[int] = (3, 4, 5)) -> np.polynomial.Polynomial:
+def polynomial_fit(x: Sequence[float], y: Sequence[float],
+                   degrees: Sequence[int] = (3, 4, 5)) -> np.polynomial.Polynomial:
     """Least-squares polynomial of the degree (3 to 5, as the paper) with the least leave-one-out error."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     best, best_err = None, np.inf
@@ -154,7 +153,8 @@ def sweep_height(step_length: float, direction: str = "forward", masses: str = "
             "points": points,
             "summary": {"mass_curve": curve, "com_y": COM_Y_SAMPLE, "critical_mass": critical_mass(curve),
                         "peak_velocity": None if best is None else best["velocity"],
-                        "max_feasible_mass": max((p["condition"]["mass"] for p in points if p["success"]), default=None)}}
+                        "max_feasible_mass": max((p["condition"]["mass"] for p in points if p["success"]),
+                                                 default=None)}}
 
 
 def sweep_basin(mass: float, masses: str = "paper", **kwargs) -> dict:
@@ -184,6 +184,13 @@ def stored_sweep(kind: str, value: float, direction: str = "forward", masses: st
         return sweep_height(value, direction, masses, on_result=on_result, skip=skip, workers=workers,
                             progress=progress)
     return sweep_basin(value, masses, on_result=on_result, skip=skip, workers=workers, progress=progress)
+
+
+def precompute_basins(db: str, workers: int | None, progress: bool) -> None:
+    """The op3 family's step of the precompute build: the Fig. 9 basins of `BASIN_MASSES` into `db`
+    (resumable: stored points are skipped)."""
+    for mass in BASIN_MASSES:
+        stored_sweep("basin", mass, db=db, workers=workers or 2, progress=progress)
 
 
 def _store_one(store, result: dict) -> None:

@@ -24,7 +24,8 @@ import viser
 import viser.transforms as vtf
 
 from .dynamics.plane import to_urdf
-from .models.reduced import ReducedMechanism, point_positions
+from .dynamics.reduced import point_positions
+from .models.reduced import ReducedMechanism
 
 # Arrow length per newton: the weight of the heaviest reduced condition (about 50 N) stays near 0.2 m,
 # the height of the mechanism, so arrows read as forces without dwarfing the robot.

@@ -11,8 +11,8 @@ import argparse
 from collections import Counter
 
 from bsb_explorer import paths
-from bsb_explorer.sweeps_op3 import BASIN_MASSES, COM_Y_SAMPLE, STEP_LENGTHS, critical_mass, mass_curve
 from bsb_explorer.store import Store
+from bsb_explorer.sweeps_op3 import BASIN_MASSES, COM_Y_SAMPLE, STEP_LENGTHS, critical_mass, mass_curve
 
 TABLE_MASSES = (0.0, 0.3, 0.6, 0.9, 1.2, 1.5)
 

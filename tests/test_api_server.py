@@ -9,8 +9,8 @@ import sqlite3
 
 import httpx
 import pytest
-
 import queue_helpers
+
 from bsb_explorer.store import Store
 
 CONDITION = {"torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}

@@ -56,6 +56,8 @@ def test_shipping_trains_a_dictionary_that_the_user_copy_inherits(tmp_path, many
     assert user.get_result(ReducedCondition(mass=0.0)) == before[0.0]
     new = engine.solve(ReducedCondition(mass=0.01))
     user.put_results([new])
-    blob = user.db.execute("SELECT blob FROM results WHERE key = ?", [user.result_key(ReducedCondition(mass=0.01))]).fetchone()[0]
+    key = user.result_key(ReducedCondition(mass=0.01))
+    blob = user.db.execute("SELECT blob FROM results WHERE key = ?", [key]).fetchone()[0]
     assert blobs.dictionary_id(blob) == readonly.db.execute("SELECT id FROM dictionaries").fetchone()[0]
-    assert user.get_result(ReducedCondition(mass=0.01))["trajectory"]["t"] == pytest.approx(new["trajectory"]["t"], abs=1e-3)
+    stored = user.get_result(ReducedCondition(mass=0.01))
+    assert stored["trajectory"]["t"] == pytest.approx(new["trajectory"]["t"], abs=1e-3)

@@ -7,6 +7,7 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 import queue_helpers  # noqa: E402
+
 from bsb_explorer.conditions import ReducedCondition  # noqa: E402
 from bsb_explorer.jobs import DaskExecutor, JobQueue  # noqa: E402
 from bsb_explorer.store import Store  # noqa: E402

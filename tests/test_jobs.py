@@ -4,8 +4,8 @@ import os
 import signal
 
 import pytest
-
 import queue_helpers
+
 from bsb_explorer.conditions import ReducedCondition
 from bsb_explorer.jobs import JobQueue, LocalExecutor
 from bsb_explorer.store import Store

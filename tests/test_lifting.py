@@ -16,7 +16,7 @@ import pytest
 
 from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
-from bsb_explorer.problems import lifting, op3_bsb
+from bsb_explorer.problems import lifting
 
 BASIN_COM_X = (0.0, 0.025, 0.05)
 MASS = 0.6
@@ -84,7 +84,7 @@ def recheck(result: dict) -> dict[str, float]:
             fext[joint] += data.oMi[joint].actInv(pin.Force(f3, m3 + np.cross(sole.translation, f3)))
             ft, fn = contact["force"][k]
             note("normal", -fn / weight)
-            note("friction", (abs(ft) - op3_bsb.MU * fn) / weight)
+            note("friction", (abs(ft) - op3.MU * fn) / weight)
             cop = contact["moment"][k] / fn
             note("cop", max(cop - op3.SOLE_TOE, op3.SOLE_HEEL - cop) / op3.SOLE_TOE)
             note("cop_abs", abs(cop))

@@ -116,7 +116,7 @@ def inequality_slacks(condition, traj) -> dict[str, float]:
     for c in traj["contacts"]:
         force, moment = np.array(c["force"]), np.array(c["moment"])
         out[f"{c['frame']} normal"] = -force[:, 1].min() / weight
-        out[f"{c['frame']} friction"] = (np.abs(force[:, 0]) - op3_bsb.MU * force[:, 1]).max() / weight
+        out[f"{c['frame']} friction"] = (np.abs(force[:, 0]) - op3.MU * force[:, 1]).max() / weight
         cop = np.maximum(moment - op3.SOLE_TOE * force[:, 1], op3.SOLE_HEEL * force[:, 1] - moment)
         out[f"{c['frame']} cop"] = cop.max() / (weight * op3.SOLE_TOE)
     return out

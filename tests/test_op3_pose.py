@@ -8,6 +8,7 @@ import pytest
 
 from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
+from bsb_explorer.problems import op3_settings
 
 MARGIN = 0.15  # rad left to every joint limit (see op3.JOINT_LIMITS)
 
@@ -39,19 +40,19 @@ def check(pose, com_x):
 @pytest.mark.parametrize("step_length", [0.0, 0.0635])
 @pytest.mark.parametrize("mass", [0.0, 0.7, 1.5])
 def test_sweep_poses_exist_over_the_whole_height_range(step_length, mass):
-    for height in op3_pose.HIP_HEIGHTS:
+    for height in op3_settings.HIP_HEIGHTS:
         check(op3_pose.initial_pose(height, step_length, mass), step_length / 2)
 
 
 @pytest.mark.parametrize("mass", [0.0, 0.6])
 def test_basin_poses_put_the_com_where_asked(mass):
-    for com_x in op3_pose.BASIN_COM_X:
+    for com_x in op3_settings.BASIN_COM_X:
         check(op3_pose.initial_pose(0.19, 0.0, mass, com_x=com_x), com_x)
 
 
 def test_sweep_grid():
-    assert len(op3_pose.HIP_HEIGHTS) == 21
-    assert op3_pose.HIP_HEIGHTS[0] == 0.12 and op3_pose.HIP_HEIGHTS[-1] == pytest.approx(0.19)
+    assert len(op3_settings.HIP_HEIGHTS) == 21
+    assert op3_settings.HIP_HEIGHTS[0] == 0.12 and op3_settings.HIP_HEIGHTS[-1] == pytest.approx(0.19)
 
 
 def test_unreachable_pose_is_refused():

@@ -94,7 +94,7 @@ def test_every_stored_panel_is_drawn_with_labelled_axes(page):
         assert "(" in title and ")" in title
     # Critical (circle) and transition (square) markers on Fig. 4.
     assert trace(page, "fig4_torque", "critical")["x"] and trace(page, "fig4_torque", "transition")["x"]
-    assert page.get_attribute("#viewer_frame", "src").endswith(":%d/" % livepage_viewer_port(page))
+    assert page.get_attribute("#viewer_frame", "src").endswith(f":{livepage_viewer_port(page)}/")
 
 
 def livepage_viewer_port(page) -> int:

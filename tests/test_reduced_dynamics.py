@@ -4,7 +4,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from bsb_explorer.models.reduced import GRAVITY, ReducedMechanism, centre_of_mass, pinocchio_model, symbolic_functions
+from bsb_explorer.dynamics.reduced import centre_of_mass, symbolic_functions
+from bsb_explorer.models.reduced import GRAVITY, ReducedMechanism, pinocchio_model
 
 MECH = ReducedMechanism()
 FNS = symbolic_functions(MECH)

@@ -2,7 +2,8 @@
 
 import pytest
 
-from bsb_explorer.models.reduced import ReducedMechanism, centre_of_mass, initial_pose, point_positions
+from bsb_explorer.dynamics.reduced import centre_of_mass, point_positions
+from bsb_explorer.models.reduced import ReducedMechanism, initial_pose
 
 MECH = ReducedMechanism()
 

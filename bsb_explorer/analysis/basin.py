@@ -46,7 +46,7 @@ class HalfPlanes:
         return {"normals": self.normals.tolist(), "offsets": self.offsets.tolist()}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "HalfPlanes":
+    def from_dict(cls, d: dict) -> HalfPlanes:
         return cls(np.asarray(d["normals"], dtype=float), np.asarray(d["offsets"], dtype=float))
 
 

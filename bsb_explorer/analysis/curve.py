@@ -7,7 +7,7 @@ caller decides how a mass is solved.
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 

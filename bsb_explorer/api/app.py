@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import gc
+import importlib
 import importlib.util
 import inspect
 import math
@@ -23,11 +24,10 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, Response
 from fastapi.staticfiles import StaticFiles
 
-from .. import paths
-from ..conditions import MODELS
+from .. import paths, registry
 from ..jobs import JobQueue, make_executor
 from ..store import ModelUnavailable, Store
-from . import routes_bsb, routes_jobs, routes_lifting, routes_op3
+from . import routes_bsb, routes_jobs
 from .deps import OrjsonResponse
 from .guard import LOOPBACK_NAMES, MAX_BODY, Guard
 
@@ -91,7 +91,7 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        for model in MODELS:  # load the engine now rather than in the first request
+        for model in registry.names():  # hash the settings now rather than in the first request
             store.available(model)
         # The ~100,000 objects loaded by now (engine, FastAPI, pydantic) would be traversed by every
         # full collection, about 30 ms that lands on whichever requests are in flight: the p99.
@@ -127,8 +127,11 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
 
     # The write token, the Host allow-list and the body limit are checked in front of routing.
     app.add_middleware(Guard, token=token, allowed_hosts=allowed_hosts, max_body=max_body)
-    for module in (routes_bsb, routes_op3, routes_lifting, routes_jobs):
-        app.include_router(module.router)
+    app.include_router(routes_bsb.router)
+    for family in registry.families():  # each family's own read routes
+        if family.routes is not None:
+            app.include_router(importlib.import_module(family.routes).router)
+    app.include_router(routes_jobs.router)
     # The dashboard's viewer routes, where that module is part of the build.
     if importlib.util.find_spec(f"{__package__}.routes_viewer") is not None:
         from . import routes_viewer

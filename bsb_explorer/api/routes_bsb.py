@@ -1,22 +1,20 @@
-"""Read routes of the stored BSBs: health, models and their parameter ranges, reduced-model curves
-and points, the summary of every stored sweep, and export."""
+"""Read routes of every family: health, models and their parameter ranges, the summary of every stored
+sweep, and export. Each family's own read routes are its `Family.routes` module."""
 
 from __future__ import annotations
 
 import typing
-from functools import lru_cache
 from typing import Literal
 
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
-from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
-from ..conditions import MODELS, ReducedCondition
-from ..precompute import MASS_STEP, SUITES
+from .. import registry
+from ..family import MASS_STEP
 from ..store import Store, rows_to_csv
-from .deps import OrjsonResponse, StoreDep, cached_response, query_openapi, read_query, result_response
-from .schemas import Curve, ExportQuery, Health, Missing, Models, ReducedCurveQuery, Result, SummaryRows
+from .deps import OrjsonResponse, StoreDep, cached_response, query_openapi, read_query
+from .schemas import ExportQuery, Health, Missing, Models, SummaryRows
 
 router = APIRouter(prefix="/api", tags=["bsb"])
 NOT_STORED = {404: {"model": Missing, "description": "not stored; queue it with POST /api/solves"}}
@@ -50,10 +48,10 @@ def _parameter(info: FieldInfo, grid: list | None, step: float | None) -> dict:
 
 
 def _model_info(store: Store, name: str) -> dict:
-    grid = SUITES[name].grid if name in SUITES else {}
+    family = registry.get(name)
     parameters = {
-        field: _parameter(info, grid.get(field), MASS_STEP if field == "mass" else None)
-        for field, info in MODELS[name].model_fields.items() if field != "model"
+        field: _parameter(info, family.suite.get(field), MASS_STEP if field == "mass" else None)
+        for field, info in family.condition.model_fields.items() if field != "model"
     }
     return {"name": name, "available": store.available(name), "parameters": parameters}
 
@@ -64,33 +62,8 @@ async def models(request: Request) -> Response:
     store = request.app.state.store
     # depends on no stored row (no row has model None): only a write by another process clears it
     cached = store.cached_json(("models",), {"model": None},
-                               lambda: {"models": [_model_info(store, m) for m in MODELS]})
+                               lambda: {"models": [_model_info(store, m) for m in registry.names()]})
     return cached_response(request, cached, "no models")
-
-
-@lru_cache(maxsize=4096)
-def _curve_keys(query: BaseModel) -> tuple[dict, tuple]:
-    """A (frozen, hashable) curve query's condition and its response-cache key, worked out once."""
-    fixed = Store.curve_condition("reduced", query.model_dump())
-    return fixed, ("curve", *sorted(fixed.items()))
-
-
-@router.get("/bsb/curve", response_model=Curve, responses=NOT_STORED,
-            openapi_extra=query_openapi(ReducedCurveQuery))
-async def curve(request: Request) -> Response:
-    """BSB velocity against object mass of one (torque scale, BoS scale, direction) with the summary:
-    transition (refined and analytic), critical and max feasible mass, peak velocity."""
-    store: Store = request.app.state.store
-    fixed, key = _curve_keys(read_query(request, ReducedCurveQuery))
-    cached = store.cached_json(key, fixed, lambda: store.curve("reduced", fixed))
-    return cached_response(request, cached, "no stored curve for this condition")
-
-
-@router.get("/bsb/point", response_model=Result, responses=NOT_STORED,
-            openapi_extra=query_openapi(ReducedCondition))
-async def point(request: Request) -> Response:
-    """One stored reduced-model solution with its trajectory and pose."""
-    return result_response(request, read_query(request, ReducedCondition), "no stored solution for this condition")
 
 
 @router.get("/summary", response_model=SummaryRows)

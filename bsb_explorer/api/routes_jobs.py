@@ -10,7 +10,7 @@ from fastapi.responses import Response
 
 from ..store import QueueFull, Store
 from .deps import ClientDep, OrjsonResponse, QueueDep, StoreDep, query_openapi, read_query
-from .schemas import Job, Jobs, JobsQuery, Missing, ReducedSweep, SolveRequest
+from .schemas import Job, Jobs, JobsQuery, Missing, SolveRequest
 
 router = APIRouter(prefix="/api", tags=["solves"])
 JobId = Annotated[int, Path(ge=1, le=2**63 - 1)]
@@ -36,7 +36,7 @@ def job_view(store: Store, job: dict, with_result: bool = True) -> dict:
 def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDep, client: ClientDep) -> Response:
     """Queue one solve, or a sweep over the object mass; the same request again returns the same
     job, and one already stored answers 200 with the result."""
-    sweep = isinstance(body, ReducedSweep)
+    sweep = body.sweep
     fixed = body.condition.model_dump()
     if sweep:
         stored = store.curve(body.model, fixed) if store.curve_summary(body.model, fixed) is not None else None

@@ -6,19 +6,19 @@ answers 404 here, and the page then leaves its 3D panel out.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Union
+from typing import Any
 
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from .deps import HINT, OrjsonResponse, StoreDep
-from .schemas import LiftingSolve, Missing, Op3Solve, ReducedSolve
+from .schemas import Missing, SingleSolve
 
 router = APIRouter(prefix="/api/viewer", tags=["viewer"])
 
 # A selection names one stored point exactly as a single solve request does: {"model", "condition"}.
-ViewerSelect = Annotated[Union[ReducedSolve, Op3Solve, LiftingSolve], Field(discriminator="model")]
+ViewerSelect = SingleSolve
 
 
 class ViewerState(BaseModel):
@@ -47,7 +47,8 @@ def viewer_state(request: Request) -> Response:
     return _no_viewer() if viewer is None else OrjsonResponse(_state(viewer))
 
 
-@router.post("/select", response_model=ViewerState, responses={**NO_VIEWER, 409: {"model": Missing, "description": "stored, but infeasible: no motion"}})
+@router.post("/select", response_model=ViewerState,
+             responses={**NO_VIEWER, 409: {"model": Missing, "description": "stored, but infeasible: no motion"}})
 def select(body: ViewerSelect, request: Request, store: StoreDep) -> Response:
     """Show the stored motion of one condition in the viewer, looping from its start."""
     viewer = request.app.state.viewer

@@ -1,25 +1,30 @@
 """The wire format of the REST API: query and body models (all validation lives here) and the
 response models that document it in the OpenAPI.
 
-Ranges and types come from the condition models of `bsb_explorer.conditions`; the query models here
-are those conditions with a parameter left out (the one a curve runs along) or made optional (export
-filters). Every model forbids unknown fields, so a misspelt parameter is a 422 naming it. Bodies are
-validated strictly: a JSON number is a number (an integer is a float), but "0.5" or true is not; query
-strings are text, so the query models convert.
+Ranges and types come from the condition models of the registered families (`bsb_explorer.registry`,
+read when this module is imported: a plugin family registers before the API is imported); the query
+models here are those conditions with a parameter left out (the one a curve runs along) or made
+optional (export filters). Every model forbids unknown fields, so a misspelt parameter is a 422 naming
+it. Bodies are validated strictly: a JSON number is a number (an integer is a float), but "0.5" or true
+is not; query strings are text, so the query models convert.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, Union
+import functools
+import operator
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, create_model, model_validator
 
-from ..conditions import MODELS, LiftingCondition, Op3Condition, ReducedCondition
+from .. import registry
+from ..conditions import Op3Condition, ReducedCondition
+from ..family import Family
 from ..store import JOB_STATES
 
 STRICT = ConfigDict(extra="forbid", frozen=True)
 BODY = ConfigDict(extra="forbid", frozen=True, strict=True)
-ModelName = Literal["reduced", "op3", "lifting"]
+ModelName = Literal[registry.names()]  # type: ignore[valid-type]
 
 
 def _fields(model: type[BaseModel], names: tuple[str, ...]) -> dict[str, Any]:
@@ -58,8 +63,8 @@ Op3MassCurveQuery = derive(
 def _filter_fields() -> dict[str, Any]:
     """Every condition parameter of every model as an optional filter with its range."""
     fields: dict[str, Any] = {}
-    for model in MODELS.values():
-        for name, info in model.model_fields.items():
+    for family in registry.families():
+        for name, info in family.condition.model_fields.items():
             if name != "model" and name not in fields:
                 kind = Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation
                 fields[name] = (kind | None, Field(None, description=info.description))
@@ -77,7 +82,7 @@ class ExportQuery(_ExportFilters):
 
     @model_validator(mode="after")
     def _filters_belong_to_model(self) -> ExportQuery:
-        own = MODELS[self.model].model_fields
+        own = registry.get(self.model).condition.model_fields
         for name in _ExportFilters.model_fields:
             if getattr(self, name) is not None and name not in own:
                 raise ValueError(f"{name} is not a parameter of model {self.model}")
@@ -98,46 +103,37 @@ class JobsQuery(BaseModel):
 
 # -- the solve request ----------------------------------------------------------------------------
 
-ReducedSweepCondition = derive("ReducedSweepCondition", ReducedCondition,
-                               ("model", "torque_scale", "bos_scale", "direction"),
-                               "A reduced-model sweep over the object mass.", config=BODY)
-ReducedBody, Op3Body, LiftingBody = (body_model(m) for m in (ReducedCondition, Op3Condition, LiftingCondition))
+def _title(family: Family) -> str:
+    return family.name[:1].upper() + family.name[1:]
 
 
-class _Solve(BaseModel):
-    model_config = BODY
+def _solve_model(family: Family) -> type[BaseModel]:
+    """The request for one solve of `family`: {"model", "condition"}."""
+    return create_model(f"{_title(family)}Solve", __config__=BODY, __doc__=f"One solve of the {family.name} model.",
+                        model=(Literal[family.name], ...), sweep=(Literal[False], False),
+                        condition=(body_model(family.condition), ...))
 
 
-class ReducedSolve(_Solve):
-    """One BSB point of the reduced model."""
-
-    model: Literal["reduced"]
-    sweep: Literal[False] = False
-    condition: ReducedBody
-
-
-class ReducedSweep(_Solve):
-    """A sweep of the reduced model over the object mass, with its summary."""
-
-    model: Literal["reduced"]
-    sweep: Literal[True]
-    condition: ReducedSweepCondition
+def _sweep_model(family: Family) -> type[BaseModel]:
+    """The request for a sweep of `family` over the object mass: its fixed fields, `sweep: true`."""
+    condition = derive(f"{_title(family)}SweepCondition", family.condition, ("model", *family.sweep_fields),
+                       f"A {family.name}-model sweep over the object mass.", config=BODY)
+    return create_model(f"{_title(family)}Sweep", __config__=BODY,
+                        __doc__=f"A sweep of the {family.name} model over the object mass, with its summary.",
+                        model=(Literal[family.name], ...), sweep=(Literal[True], ...), condition=(condition, ...))
 
 
-class Op3Solve(_Solve):
-    """One BSB point of the OP3 model."""
-
-    model: Literal["op3"]
-    sweep: Literal[False] = False
-    condition: Op3Body
+SOLVES = {f.name: _solve_model(f) for f in registry.families()}
+SWEEPS = {f.name: _sweep_model(f) for f in registry.families() if f.sweep_fields}
 
 
-class LiftingSolve(_Solve):
-    """One lifting trajectory optimisation."""
+def _union(members: list) -> Any:
+    """The union of a list of types worked out at import time (one member per registered family)."""
+    return functools.reduce(operator.or_, members)
 
-    model: Literal["lifting"]
-    sweep: Literal[False] = False
-    condition: LiftingBody
+
+SingleSolve = Annotated[_union(list(SOLVES.values())), Field(discriminator="model")]
+"""One stored or solvable point, named as a solve request names it: {"model", "condition"}."""
 
 
 def _request_tag(body: Any) -> str | None:
@@ -147,15 +143,16 @@ def _request_tag(body: Any) -> str | None:
     return f"{body.get('model')}-sweep" if body.get("sweep") is True else str(body.get("model"))
 
 
+def _either(words: list[str]) -> str:
+    return " or ".join(words) if len(words) < 3 else f"{', '.join(words[:-1])} or {words[-1]}"
+
+
 SolveRequest = Annotated[
-    Union[
-        Annotated[ReducedSolve, Tag("reduced")],
-        Annotated[ReducedSweep, Tag("reduced-sweep")],
-        Annotated[Op3Solve, Tag("op3")],
-        Annotated[LiftingSolve, Tag("lifting")],
-    ],
+    _union([Annotated[m, Tag(n)] for n, m in SOLVES.items()]
+           + [Annotated[m, Tag(f"{n}-sweep")] for n, m in SWEEPS.items()]),
     Discriminator(_request_tag, custom_error_type="model",
-                  custom_error_message="model must be reduced, op3 or lifting; sweep: true is for reduced only"),
+                  custom_error_message=f"model must be {_either(list(SOLVES))}; "
+                                       f"sweep: true is for {_either(list(SWEEPS))} only"),
 ]
 
 

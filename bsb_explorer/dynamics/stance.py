@@ -7,7 +7,7 @@ follow from `LegIK`, and their rates from forward-mode differentiation of that m
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import casadi as ca
 
@@ -43,7 +43,7 @@ class DoubleStance:
                 q[self.tree.index(name)] = z[k]
         motion = self.tree.motion([0.0 if v is None else v for v in q])
         reach = []
-        for (side, ik), sole_x in zip(self.legs.items(), ca.vertsplit(soles)):
+        for ik, sole_x in zip(self.legs.values(), ca.vertsplit(soles)):
             angles, cos_knee = ik.solve(motion.angle[ik.parent], motion.pos[ik.parent], (sole_x, 0.0))
             for i, v in zip(ik.indices, angles):
                 q[i] = v

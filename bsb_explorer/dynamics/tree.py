@@ -13,8 +13,8 @@ Two-vectors are tuples of scalars: CasADi SX graphs stay small that way.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -120,7 +120,7 @@ class PlanarTree:
             i = self.joints[i].parent
         return out[::-1]
 
-    def motion(self, q, qd=None, qdd=None) -> "Motion":
+    def motion(self, q, qd=None, qdd=None) -> Motion:
         """The forward Newton-Euler recursion at (q, qd, qdd); zero rates where omitted."""
         return Motion(self, q, qd, qdd)
 

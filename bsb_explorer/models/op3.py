@@ -23,12 +23,14 @@ the URDF's ixx and izz are set equal to Iyy so that the tensor is physically val
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import pinocchio as pin
 
 from bsb_explorer.dynamics.plane import PITCH_AXIS_URDF
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 Masses = Literal["paper", "urdf"]
 GRAVITY = 9.8062
@@ -38,6 +40,10 @@ SOLE_TOE = 0.0635
 SOLE_HEEL = -0.0635
 TORQUE_LIMIT = 3.56
 SPEED_LIMIT = 4.82
+MU = 1.0
+"""Static friction coefficient of the soles. The paper gives none; ROBOTIS's Gazebo model uses
+1.5 for the feet. 1.0 is the conservative choice. It binds in some solutions (e.g. 0.6 kg,
+backward, hip 0.19 m), so it changes results there: the sweeps report it in `active["friction"]`."""
 PAPER_MASSES = {"torso": 1.74, "arm": 0.23, "leg": 0.59}
 
 BASE_JOINTS = ("base_x", "base_z", "base_pitch")
@@ -207,9 +213,11 @@ def planar_urdf(masses: Masses = "paper") -> str:
         thigh, shank, foot, arm = (f"{side}_{p}_link" for p in ("thigh", "shank", "foot", "arm"))
         parts += [
             _actuated(f"{side}_hip_pitch", "body_link", thigh, HIP_ORIGIN, leg_y),
-            _link(thigh, _inertial(*seg["thigh"]) + _visual(_cylinder(0.022, -KNEE_ORIGIN[1]), (0, KNEE_ORIGIN[1] / 2))),
+            _link(thigh, _inertial(*seg["thigh"])
+                  + _visual(_cylinder(0.022, -KNEE_ORIGIN[1]), (0, KNEE_ORIGIN[1] / 2))),
             _actuated(f"{side}_knee", thigh, shank, KNEE_ORIGIN),
-            _link(shank, _inertial(*seg["shank"]) + _visual(_cylinder(0.02, -ANKLE_ORIGIN[1]), (0, ANKLE_ORIGIN[1] / 2))),
+            _link(shank, _inertial(*seg["shank"])
+                  + _visual(_cylinder(0.02, -ANKLE_ORIGIN[1]), (0, ANKLE_ORIGIN[1] / 2))),
             _actuated(f"{side}_ank_pitch", shank, foot, ANKLE_ORIGIN),
             _link(foot, _inertial(*seg["foot"])
                   + _visual(_box(FOOT_LENGTH, 0.08, 0.01), (SOLE_IN_FOOT[0], SOLE_IN_FOOT[1] + 0.005))),
@@ -227,6 +235,8 @@ def planar_urdf(masses: Masses = "paper") -> str:
 
 def load_model(urdf: str) -> pin.Model:
     """A Pinocchio model of a planar URDF string (fixed root, base joints first), with g = 9.8062."""
+    import pinocchio as pin  # here: the model's constants and URDF text are read without Pinocchio
+
     model = pin.buildModelFromXML(urdf)
     model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
     return model
@@ -239,6 +249,8 @@ def build_model(masses: Masses = "paper") -> pin.Model:
 
 def with_object(model: pin.Model, mass: float) -> pin.Model:
     """A copy of a Pinocchio model with the object, `mass` kg, as point masses split at the hands."""
+    import pinocchio as pin
+
     model = model.copy()
     for name in HAND_FRAMES:
         frame = model.frames[model.getFrameId(name)]

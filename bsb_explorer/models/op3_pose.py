@@ -20,13 +20,6 @@ from bsb_explorer.dynamics.stance import DoubleStance
 from bsb_explorer.dynamics.tree import PlanarTree, dynamics_function
 from bsb_explorer.models import op3, op3_files
 
-HIP_HEIGHTS = tuple(float(h) for h in np.linspace(0.12, 0.19, 21))
-"""Hip pitch axis heights of the sweep vs CoM height (paper Sec. 7.2)."""
-BASIN_COM_X = tuple(float(x) for x in np.linspace(-0.053, 0.051, 14))
-"""Initial CoM X of the basin (paper Fig. 9), at hip height 0.19 m."""
-BASIN_CHAIN_START = {"forward": "heel", "backward": "toe"}
-"""Which end of BASIN_COM_X each direction's continuation starts from: where a push that way has the
-most room, so warm starts carry the chain towards the edge it pushes over (`sweeps_op3.basin_chains`)."""
 FREE_COORDINATES = (("base_x",), ("base_z",), ("base_pitch",), ("head_tilt",), op3.ARMS)
 """Free coordinates in double stance: trunk X, Y, angle, head tilt, and one angle for both arms."""
 STANCE_ORDER = ("r", "l")
@@ -35,7 +28,7 @@ ARMS_FORWARD = math.pi / 2
 _REACH = 0.999  # a leg may stretch to this fraction of its length: the straight knee is singular
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def stance_model(masses: str = "paper"):
     """(tree, stance map, dynamics function with the object at the hands) of the OP3."""
     tree = PlanarTree(op3.load_model(op3_files.urdf(masses)))
@@ -93,7 +86,8 @@ def initial_pose(hip_height: float, step_length: float = 0.0, mass: float = 0.0,
     for name, (low, high) in op3.JOINT_LIMITS.items():
         v = q[tree.index(name)]
         if not low <= v <= high:
-            raise ValueError(f"pose at hip height {hip_height} m needs {name} = {v:.3f} outside [{low:.3f}, {high:.3f}]")
+            raise ValueError(f"pose at hip height {hip_height} m needs {name} = {v:.3f} "
+                             f"outside [{low:.3f}, {high:.3f}]")
     com = np.array(dyn(q, 0, 0, mass)[1]).ravel()
     return {"joint_names": list(tree.names), "q": q.tolist(), "z": free(x), "hip_height": float(hip_height),
             "step_length": float(step_length), "mass": float(mass), "com": com.tolist()}

@@ -36,9 +36,10 @@ import functools
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import Literal
 
 import casadi as ca
 import numpy as np
@@ -47,63 +48,34 @@ from bsb_explorer import paths
 from bsb_explorer.analysis.basin import HalfPlanes, linear_basin
 from bsb_explorer.conditions import LiftingCondition, stable_hash
 from bsb_explorer.models import op3, op3_pose
-from bsb_explorer.problems import op3_bsb
+from bsb_explorer.problems import op3_bsb, op3_settings
 from bsb_explorer.problems.bspline import UniformBSpline
+from bsb_explorer.problems.lifting_settings import (
+    COP_MARGIN,
+    FINAL_COM_Y_MIN,
+    IPOPT,
+    KNOT_SPACING,
+    REPORT_SAMPLES,
+    SAMPLES,
+    SQUAT_HIP_HEIGHT,
+    STAND_HIP_HEIGHT,
+    TASKS,
+    TaskSpec,
+    settings,
+)
 
 Task = Literal["hold", "release"]
 Constraint = Literal["bsb", "cop-margin"]
 
 
-@dataclass(frozen=True)
-class TaskSpec:
-    """The paper's parameters of one lifting task (Sec. 8.1, 8.2)."""
-
-    squat_com_x: float
-    stand_com_x: float
-    t1: float
-    t2: float
-    release: bool  # the object leaves the hands at T1
-
-
-TASKS: dict[str, TaskSpec] = {
-    "hold": TaskSpec(squat_com_x=-0.045, stand_com_x=0.04, t1=1.0, t2=1.64, release=False),
-    "release": TaskSpec(squat_com_x=0.0, stand_com_x=0.058, t1=1.5, t2=2.4, release=True),
-}
-SQUAT_HIP_HEIGHT = 0.12
-STAND_HIP_HEIGHT = 0.19
-FINAL_COM_Y_MIN = 0.21
-"""Lower bound of the final CoM Y of the hold (eq. 22)."""
-COP_MARGIN = 0.058
-"""Baseline: |CoP X| <= 0.058 m from each sole centre (91.34 % of the half sole), Sec. 8.1."""
-KNOT_SPACING = 1.0 / 12
-"""Longest knot interval, s (the OP3 BSB problem: 0.095 s). Each phase gets as many intervals as it
-needs for this spacing (hold 12 + 8, release 18 + 11): with one interval count for both tasks the
-release's longer phases overshot the torque-velocity hexagon by 0.9 % between samples."""
-SAMPLES = 6
-"""Path-constraint samples per knot interval. With the BSB problem's 4, the re-check found the
-shoulder speed 2 % and a CoP 1.3 mm (2 %) past their bounds between samples in the stabilisation."""
-REPORT_SAMPLES = 2 * SAMPLES
-"""Points per knot interval in the returned trajectory: the NLP's samples and the midpoints between
-them, so a re-check of the trajectory sees the constraints where the NLP did not impose them."""
-IPOPT = {**op3_bsb.IPOPT, "max_iter": 1000}
 N_HALF_PLANES = 4
 _FREE = [group[0] for group in op3_pose.FREE_COORDINATES]
 _HEAD, _PITCH, _ARM = (_FREE.index(n) for n in ("head_tilt", "base_pitch", op3.ARMS[0]))
 _MOVING = [k for k in range(len(_FREE)) if k != _HEAD]  # the neck is fixed at 0, so never in a row
 
 
-def lifting_settings() -> dict:
-    """Everything about the formulation and solvers that changes a lifting result (storage hash)."""
-    return {"tasks": {k: asdict(v) for k, v in TASKS.items()}, "squat_hip_height": SQUAT_HIP_HEIGHT,
-            "stand_hip_height": STAND_HIP_HEIGHT, "final_com_y_min": FINAL_COM_Y_MIN,
-            "cop_margin": COP_MARGIN, "knot_spacing": KNOT_SPACING, "degree": op3_bsb.DEGREE,
-            "samples": SAMPLES, "report_samples": REPORT_SAMPLES, "ipopt": IPOPT,
-            "basin": {"com_x": list(op3_pose.BASIN_COM_X), "hip_height": STAND_HIP_HEIGHT, "inner": True,
-                      "op3": op3_bsb.settings(), "chains": op3_pose.BASIN_CHAIN_START}}
-
-
 # --- the basin --------------------------------------------------------------------------------------
-def basin_points(mass: float, com_x: Sequence[float] = op3_pose.BASIN_COM_X,
+def basin_points(mass: float, com_x: Sequence[float] = op3_settings.BASIN_COM_X,
                  hip_height: float = STAND_HIP_HEIGHT, cache_dir: Path | None = None) -> dict:
     """Forward and backward BSB velocities (None where infeasible) of the OP3 at `com_x`, cached.
 
@@ -113,7 +85,8 @@ def basin_points(mass: float, com_x: Sequence[float] = op3_pose.BASIN_COM_X,
     "status": {direction: [...]}, "solve_time_s"}.
     """
     inputs = {"mass": round(float(mass), 9), "hip_height": round(float(hip_height), 9),
-              "com_x": [round(float(x), 9) for x in com_x], "op3": op3_bsb.settings(), "chains": op3_pose.BASIN_CHAIN_START}
+              "com_x": [round(float(x), 9) for x in com_x], "op3": op3_settings.settings(),
+              "chains": op3_settings.BASIN_CHAIN_START}
     path = Path(cache_dir or paths.data_dir() / "cache") / f"basin-{stable_hash(inputs)}.json"
     if path.exists():
         return json.loads(path.read_text())
@@ -207,7 +180,7 @@ def _simpson(n_sub: int) -> np.ndarray:
     return w / (3.0 * n_sub)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _instant() -> ca.Function:
     """The OP3 BSB problem's function of one instant, at sl = 0 with the paper's masses."""
     return op3_bsb._instant(0.0, "paper")
@@ -255,7 +228,7 @@ def _phase(name: str, intervals: int) -> _Phase:
 def _build_phase(name: str, intervals: int) -> _Phase:
     start = time.perf_counter()
     tree = op3_pose.stance_model("paper")[0]
-    spline = UniformBSpline(intervals + op3_bsb.DEGREE, 1.0, op3_bsb.DEGREE)
+    spline = UniformBSpline(intervals + op3_settings.DEGREE, 1.0, op3_settings.DEGREE)
     n, nz, na = spline.n_ctrl, len(_FREE), len(op3_bsb.ALPHAS)
     P, A = ca.MX.sym("P", n, nz), ca.MX.sym("A", n, na)
     duration, mass = ca.MX.sym("duration"), ca.MX.sym("mass")
@@ -379,7 +352,7 @@ def _not_attempted(name: str, why: str) -> dict:
 
 
 def solve_task(task: Task, mass: float = 0.6, constraint: Constraint = "bsb",
-               basin_com_x: Sequence[float] = op3_pose.BASIN_COM_X, cache_dir: Path | None = None,
+               basin_com_x: Sequence[float] = op3_settings.BASIN_COM_X, cache_dir: Path | None = None,
                probe_velocity: float | None = None) -> dict:
     """Solve one lifting task (paper Sec. 6.2, 8); never raises for an infeasible task.
 
@@ -392,7 +365,7 @@ def solve_task(task: Task, mass: float = 0.6, constraint: Constraint = "bsb",
     basin_mass = 0.0 if spec.release else float(mass)
     points = basin_points(basin_mass, basin_com_x, cache_dir=cache_dir)
     planes = basin_half_planes(points)
-    result = {"model": "lifting", "velocity": None, "T1": spec.t1, "T2": spec.t2, "settings": lifting_settings(),
+    result = {"model": "lifting", "velocity": None, "T1": spec.t1, "T2": spec.t2, "settings": settings(),
               "basin": {"mass": basin_mass, "hip_height": STAND_HIP_HEIGHT, "com": "robot" if spec.release else "total",
                         "points": points, "half_planes": planes.to_dict() if planes else None}}
     if probe_velocity is not None:
@@ -486,10 +459,3 @@ def _summary(result: dict, phases: list[dict], parts: list[dict] | None, planes:
 def solve_lifting(condition: LiftingCondition) -> dict:
     """The engine's entry point: one lifting task, object mass and threshold (paper Sec. 8)."""
     return solve_task(condition.task, condition.mass, condition.constraint)
-
-
-def lift(task: Task, mass: float = 0.6, constraint: Constraint = "bsb") -> dict:
-    """What `bsb-explorer lift TASK [--mass M] [--constraint C] --json` prints: the stamped result."""
-    from bsb_explorer import engine
-
-    return engine.solve(LiftingCondition(task=task, mass=mass, constraint=constraint))

@@ -34,58 +34,26 @@ import numpy as np
 from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems.bspline import UniformBSpline
+from bsb_explorer.problems.op3_settings import (
+    DEGREE,
+    INTERVALS,
+    IPOPT,
+    SAMPLES,
+    STRAIGHT_KNEE,
+    WARM_IPOPT,
+    horizon,
+    settings,
+)
 
-DEGREE = 3
-INTERVALS = 10
-SAMPLES = 4
-"""Constraint samples per knot interval (at 0, 1/4, 1/2 and 3/4 of it, plus t = T). Between them
-the limits can be exceeded a little: on a fine grid we measured up to about 4 % of a torque or
-speed bound and 5 % of the CoP bound (as a moment, relative to the whole weight at the toe);
-tests/test_op3_bsb.py holds 8 %. Six samples halve that, cost twice the time and give about 2 %
-less velocity."""
-MU = 1.0
-"""Static friction coefficient of the soles. The paper gives none; ROBOTIS's Gazebo model uses
-1.5 for the feet. 1.0 is the conservative choice. It binds in some solutions (e.g. 0.6 kg,
-backward, hip 0.19 m), so it changes results there: the sweeps report it in `active["friction"]`."""
-STRAIGHT_KNEE = 0.02
-"""Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
-ACTIVE_TOL = 1e-4
-IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
-         "acceptable_obj_change_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500, "print_level": 0,
-         "linear_solver": "mumps", "mumps_scaling": 0, "mumps_permuting_scaling": 0}
-"""Solver options; the tolerances hold the velocity to about 1e-5 m/s (looser ones stop early).
-An acceptable point must also have stopped improving the objective: without that test, a cold start
-at hip 0.1725 m (0 kg, sl = 0) stopped at 0.466 m/s, 0.012 below its neighbours, with the velocity
-still rising. MUMPS's own scalings of the KKT matrix took 4-5 ms of each iteration's 11 for no fewer
-iterations."""
-WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4, "warm_start_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6,
-              "warm_start_mult_bound_push": 1e-6}
-"""Added for a solve started from a neighbour's primal and dual solution (continuation along a sweep):
-a median of 60-68 iterations along a Fig. 6 chain against 93.5 from the primal solution alone, the
-same optimum to 1e-8 m/s where both reach it (benchmarks/op3.py)."""
 ALPHAS = ("alpha1", "alpha2", "alpha5")
+ACTIVE_TOL = 1e-4
 _FREE = [group[0] for group in op3_pose.FREE_COORDINATES]
-
-
-def horizon(step_length: float) -> float:
-    """Terminal time T: 0.95 s at sl = 0 and 1.0 s at sl = 0.5 fl (paper Sec. 7.2), linear between."""
-    return 0.95 + 0.05 * step_length / (0.5 * op3.FOOT_LENGTH)
 
 
 def final_com_range(step_length: float) -> tuple[float, float]:
     """CoM X range of the final static equilibrium: one foot length centred on the BoS."""
     centre = step_length / 2
     return centre - op3.FOOT_LENGTH / 2, centre + op3.FOOT_LENGTH / 2
-
-
-def settings() -> dict:
-    """Everything about the discretisation and solver that changes a result (for the storage hash).
-
-    The horizon is given as its rule, so every condition of the model shares one settings hash.
-    """
-    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "mu": MU,
-            "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
-            "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT}
 
 
 @dataclass
@@ -139,7 +107,7 @@ def _instant(step_length: float, masses: str) -> ca.Function:
     r1, r2 = (motion.frame(f)[0] for f in sole_frames)
     a1, a2, a5 = ca.vertsplit(alpha)
     fn1 = a1 * total[1]
-    f1 = ((2 * a2 - 1) * MU * fn1, fn1)
+    f1 = ((2 * a2 - 1) * op3.MU * fn1, fn1)
     cop1 = op3.SOLE_HEEL + a5 * (op3.SOLE_TOE - op3.SOLE_HEEL)
     m1 = cop1 * fn1
     f2 = (total[0] - f1[0], total[1] - f1[1])
@@ -192,7 +160,7 @@ def _path_rows(out: dict, weight: float):
     add(out["cos_knee"], -1.0, math.cos(STRAIGHT_KNEE))
     ft2, fn2 = out["force2"][0] / weight, out["force2"][1] / weight
     m2 = out["moment2"] / weight
-    add(ca.vertcat(fn2, ft2 + MU * fn2, MU * fn2 - ft2, m2 - op3.SOLE_HEEL * fn2, op3.SOLE_TOE * fn2 - m2),
+    add(ca.vertcat(fn2, ft2 + op3.MU * fn2, op3.MU * fn2 - ft2, m2 - op3.SOLE_HEEL * fn2, op3.SOLE_TOE * fn2 - m2),
         0.0, ca.inf)
     add(out["clearance"], 0.0, ca.inf)
     return rows, lo, hi
@@ -301,8 +269,9 @@ def _active(values: dict, weight: float) -> dict[str, bool]:
     ft = np.stack([values["force1"][:, 0], values["force2"][:, 0]], axis=1)
     moment = np.stack([values["moment1"][:, 0], values["moment2"][:, 0]], axis=1)
     tol = ACTIVE_TOL * weight
-    cop = (np.abs(moment - op3.SOLE_TOE * fn) < tol * op3.SOLE_TOE) | (np.abs(moment - op3.SOLE_HEEL * fn) < tol * op3.SOLE_TOE)
-    friction = np.abs(np.abs(ft) - MU * fn) < tol
+    cop = ((np.abs(moment - op3.SOLE_TOE * fn) < tol * op3.SOLE_TOE)
+           | (np.abs(moment - op3.SOLE_HEEL * fn) < tol * op3.SOLE_TOE))
+    friction = np.abs(np.abs(ft) - op3.MU * fn) < tol
     return {"torque_t0": bool(torque[0].any()), "torque_any": bool(torque.any()),
             "cop": bool(cop[0].any()), "cop_any": bool(cop.any()),
             "velocity_limit": bool(near(speed, 1.0).any()), "friction": bool(friction.any())}

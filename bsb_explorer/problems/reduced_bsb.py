@@ -14,33 +14,20 @@ import os
 import sys
 import time
 from contextlib import contextmanager, redirect_stdout
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
-from ..models.reduced import ReducedMechanism, initial_pose, symbolic_functions
+from ..conditions import ReducedCondition
+from ..dynamics.reduced import symbolic_functions
+from ..models.reduced import ReducedMechanism, initial_pose
 from .bspline import UniformBSpline
+from .reduced_settings import IPOPT_OPTIONS, MAX_ITER, SQP_OPTIONS, Discretisation, settings
 
 ACTIVE_TOL = 1e-3  # relative closeness to a bound that counts as active
 ACTIVE_KEYS = ("torque_t0", "torque_any", "cop", "cop_any", "velocity_limit", "friction")
-SQP_OPTIONS = {
-    "qpsol": "qpoases",
-    "qpsol_options": {"printLevel": "none", "sparse": False, "enableRegularisation": True, "error_on_fail": False},
-    "print_header": False,
-    "print_iteration": False,
-    "print_time": False,
-    "print_status": False,
-    "tol_pr": 1e-9,
-    "tol_du": 1e-9,
-    "max_iter": 15,  # from a neighbour it needs 3 to 6; a long run means IPOPT will do better
-}
-# IPOPT runs where SQP did not converge, often near the largest feasible mass: expecting infeasibility
-# there makes it detect it in about a third of the iterations, with the same verdicts (measured).
-IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive",
-                 "expect_infeasible_problem": "yes"}
-
 
 _LIBC = ctypes.CDLL(None)
 
@@ -66,16 +53,6 @@ def quiet_stdout():
         os.close(saved)
 
 
-@dataclass(frozen=True)
-class Discretisation:
-    """Trajectory parameterisation of one BSB NLP."""
-
-    n_ctrl: int = 10
-    samples_per_interval: int = 4
-    duration: float = 0.8  # T, the paper's terminal time for the reduced mechanism
-    final_com_range: float = 0.25  # |CoM X(T)| <= this x BoS_ref
-
-
 @dataclass
 class RawSolution:
     """What one IPOPT call returns, before it is turned into a result."""
@@ -99,7 +76,7 @@ class ReducedBSB:
         self,
         mech: ReducedMechanism = ReducedMechanism(),
         disc: Discretisation = Discretisation(),
-        max_iter: int = 200,
+        max_iter: int = MAX_ITER,
         max_wall_time: float = 10.0,
     ) -> None:
         self.mech, self.disc = mech, disc
@@ -111,13 +88,7 @@ class ReducedBSB:
 
     def settings(self) -> dict:
         """Everything that changes a solution besides the condition; hashed into the storage key."""
-        return {
-            "model": "reduced",
-            "mechanism": self.mech.as_dict(),
-            "discretisation": asdict(self.disc),
-            "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": self.max_iter},
-            "formulation": 1,
-        }
+        return settings(self.mech, self.disc, self.max_iter)
 
     # --- construction -------------------------------------------------------------------------
     def _build(self) -> None:
@@ -331,3 +302,12 @@ def reduced_problem(disc: Discretisation | None = None) -> ReducedBSB:
 @lru_cache(maxsize=4)
 def _problem(disc: Discretisation) -> ReducedBSB:
     return ReducedBSB(disc=disc)
+
+
+def solve_reduced(condition: ReducedCondition) -> dict:
+    """One BSB point of a reduced-model condition with the default discretisation (the family's solve)."""
+    problem = reduced_problem()
+    mech = problem.mech
+    raw = problem.solve(condition.torque_scale * mech.tau_ref, condition.bos_scale * mech.bos_ref, condition.mass,
+                        condition.direction)
+    return problem.result(raw)

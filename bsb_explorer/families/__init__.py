@@ -1,0 +1,1 @@
+"""The built-in problem families, each declared in its own module (see `bsb_explorer.family`)."""

@@ -1,0 +1,18 @@
+"""The OP3's lift-and-hold and lift-and-release trajectory optimisations with a BSB threshold (paper Sec. 6, 8)."""
+
+from __future__ import annotations
+
+from ..conditions import LiftingCondition
+from ..family import Family
+from ..problems import lifting_settings
+
+FAMILY = Family(
+    name="lifting",
+    condition=LiftingCondition,
+    settings=lifting_settings.settings,
+    solve="bsb_explorer.problems.lifting:solve_lifting",
+    module="bsb_explorer.registry",
+    points=tuple(LiftingCondition(task=t, constraint=c).key()
+                 for t, c in (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb"))),
+    routes="bsb_explorer.api.routes_lifting",
+)

@@ -1,0 +1,58 @@
+"""What an OP3 BSB result depends on besides its condition, as pure data: the discretisation, the
+solver options and the sweeps' grids (paper Sec. 7.2). No CasADi here, so the storage key and the
+precomputed grid are known without building an NLP; `problems.op3_bsb` builds its NLP from these.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bsb_explorer.models import op3
+
+DEGREE = 3
+INTERVALS = 10
+SAMPLES = 4
+"""Constraint samples per knot interval (at 0, 1/4, 1/2 and 3/4 of it, plus t = T). Between them
+the limits can be exceeded a little: on a fine grid we measured up to about 4 % of a torque or
+speed bound and 5 % of the CoP bound (as a moment, relative to the whole weight at the toe);
+tests/test_op3_bsb.py holds 8 %. Six samples halve that, cost twice the time and give about 2 %
+less velocity."""
+STRAIGHT_KNEE = 0.02
+"""Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
+IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
+         "acceptable_obj_change_tol": 1e-6, "mu_strategy": "adaptive", "max_iter": 500, "print_level": 0,
+         "linear_solver": "mumps", "mumps_scaling": 0, "mumps_permuting_scaling": 0}
+"""Solver options; the tolerances hold the velocity to about 1e-5 m/s (looser ones stop early).
+An acceptable point must also have stopped improving the objective: without that test, a cold start
+at hip 0.1725 m (0 kg, sl = 0) stopped at 0.466 m/s, 0.012 below its neighbours, with the velocity
+still rising. MUMPS's own scalings of the KKT matrix took 4-5 ms of each iteration's 11 for no fewer
+iterations."""
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4, "warm_start_bound_push": 1e-6,
+              "warm_start_slack_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6}
+"""Added for a solve started from a neighbour's primal and dual solution (continuation along a sweep):
+a median of 60-68 iterations along a Fig. 6 chain against 93.5 from the primal solution alone, the
+same optimum to 1e-8 m/s where both reach it (benchmarks/op3.py)."""
+
+HIP_HEIGHTS = tuple(float(h) for h in np.linspace(0.12, 0.19, 21))
+"""Hip pitch axis heights of the sweep vs CoM height (paper Sec. 7.2)."""
+STEP_LENGTHS = (0.0, 0.5 * op3.FOOT_LENGTH)
+BASIN_COM_X = tuple(float(x) for x in np.linspace(-0.053, 0.051, 14))
+"""Initial CoM X of the basin (paper Fig. 9), at hip height 0.19 m."""
+BASIN_CHAIN_START = {"forward": "heel", "backward": "toe"}
+"""Which end of BASIN_COM_X each direction's continuation starts from: where a push that way has the
+most room, so warm starts carry the chain towards the edge it pushes over (`sweeps_op3.basin_chains`)."""
+
+
+def horizon(step_length: float) -> float:
+    """Terminal time T: 0.95 s at sl = 0 and 1.0 s at sl = 0.5 fl (paper Sec. 7.2), linear between."""
+    return 0.95 + 0.05 * step_length / (0.5 * op3.FOOT_LENGTH)
+
+
+def settings() -> dict:
+    """Everything about the discretisation and solver that changes a result (for the storage hash).
+
+    The horizon is given as its rule, so every condition of the model shares one settings hash.
+    """
+    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "mu": op3.MU,
+            "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
+            "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT}

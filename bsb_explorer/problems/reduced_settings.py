@@ -1,0 +1,49 @@
+"""What a reduced-order BSB result depends on besides its condition, as pure data: the mechanism, the
+discretisation and the solver options. No CasADi here, so the storage key is known without building
+the NLP (which takes about 0.3 s); `problems.reduced_bsb` builds its NLP from these.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from ..models.reduced import ReducedMechanism
+
+SQP_OPTIONS = {
+    "qpsol": "qpoases",
+    "qpsol_options": {"printLevel": "none", "sparse": False, "enableRegularisation": True, "error_on_fail": False},
+    "print_header": False,
+    "print_iteration": False,
+    "print_time": False,
+    "print_status": False,
+    "tol_pr": 1e-9,
+    "tol_du": 1e-9,
+    "max_iter": 15,  # from a neighbour it needs 3 to 6; a long run means IPOPT will do better
+}
+# IPOPT runs where SQP did not converge, often near the largest feasible mass: expecting infeasibility
+# there makes it detect it in about a third of the iterations, with the same verdicts (measured).
+IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive",
+                 "expect_infeasible_problem": "yes"}
+MAX_ITER = 200  # IPOPT's iteration limit
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """Trajectory parameterisation of one BSB NLP."""
+
+    n_ctrl: int = 10
+    samples_per_interval: int = 4
+    duration: float = 0.8  # T, the paper's terminal time for the reduced mechanism
+    final_com_range: float = 0.25  # |CoM X(T)| <= this x BoS_ref
+
+
+def settings(mech: ReducedMechanism = ReducedMechanism(), disc: Discretisation = Discretisation(),
+             max_iter: int = MAX_ITER) -> dict:
+    """Everything that changes a solution besides the condition; hashed into the storage key."""
+    return {
+        "model": "reduced",
+        "mechanism": mech.as_dict(),
+        "discretisation": asdict(disc),
+        "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter},
+        "formulation": 1,
+    }

@@ -1,0 +1,63 @@
+"""A problem family registered from outside the package (tests/pendulum_family.py) is solved through the
+engine and through the job queue's worker processes, and stored and read back like the built-in ones."""
+
+import importlib
+
+import pytest
+
+from bsb_explorer import engine, registry
+from bsb_explorer.conditions import stable_hash
+from bsb_explorer.jobs import JobQueue, LocalExecutor
+from bsb_explorer.store import Store
+
+
+@pytest.fixture
+def pendulum():
+    """The family's module, registered for one test only (imported here, not at collection, so no
+    other test file sees a fourth family)."""
+    module = importlib.import_module("pendulum_family")
+    registry.register(module.FAMILY)  # the import registered it once; an earlier test removed it again
+    yield module
+    registry.unregister(module.FAMILY.name)
+
+
+def condition(pendulum):
+    return pendulum.PendulumCondition(com_height=0.3, half_sole=0.05, mass=0.2, direction="backward")
+
+
+def test_the_engine_solves_a_registered_family(pendulum):
+    push = condition(pendulum)
+    result = engine.solve(push)
+    assert result["success"]
+    assert result["velocity"] == pytest.approx(-pendulum.capture_bound(push), rel=1e-6)
+    assert result["settings_hash"] == stable_hash(pendulum.settings()) == engine.settings_hash("pendulum")
+    assert result["condition"] == push.key()
+
+
+def test_the_queue_solves_and_stores_a_registered_family(pendulum, tmp_path):
+    store = Store(tmp_path / "family.sqlite")  # after registration: the family's parameters get columns
+    queue = JobQueue(store, poll_s=0.05)
+    push = condition(pendulum)
+    job, created = queue.submit_solve(push)
+    assert created and job["payload"]["family"] == "pendulum_family"
+    queue.start(LocalExecutor(1))  # a fresh process that has to import the family to know it
+    try:
+        (done,) = queue.wait([job["id"]], timeout_s=120)
+    finally:
+        queue.stop()
+    assert done["state"] == "done", done["error"]
+    stored = store.get_result(push)
+    assert stored["velocity"] == pytest.approx(-pendulum.capture_bound(push), rel=1e-6)
+    points = store.points("pendulum", {"com_height": 0.3}, order_by="mass", axes=("mass", "half_sole"))
+    assert [(p["mass"], p["half_sole"]) for p in points] == [(0.2, 0.05)]
+    store.close()
+
+
+def test_an_unregistered_family_is_unknown_everywhere(pendulum, tmp_path):
+    push = condition(pendulum)
+    registry.unregister("pendulum")
+    with pytest.raises(registry.UnknownFamily):
+        engine.solve(push)
+    store = Store(tmp_path / "none.sqlite")
+    assert not store.available("pendulum")
+    store.close()
