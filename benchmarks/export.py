@@ -22,8 +22,8 @@ from pathlib import Path
 
 import httpx
 import numpy as np
-
 from api import HOST, _free_port, _start_server, copy_db  # benchmarks/api.py, beside this script
+
 from bsb_explorer import paths
 
 

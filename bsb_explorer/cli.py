@@ -285,7 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "or $BSB_EXPLORER_TOKEN)")
     p.add_argument("--token-file", help="a file whose first line is the token writes need")
     p.add_argument("--forwarded-allow-ips",
-                   help="proxies whose X-Forwarded-For is believed (comma-separated addresses or networks); none by default")
+                   help="proxies whose X-Forwarded-For is believed (comma-separated addresses or networks); "
+                        "none by default")
     p.add_argument("--allowed-hosts", nargs="*", default=[],
                    help="Host names the server answers to beside loopback names and the --host name")
     p = command("precompute", cmd_precompute, "Build the precomputed database.")

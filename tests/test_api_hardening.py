@@ -8,13 +8,13 @@ import socket
 
 import httpx
 import pytest
-
 import queue_helpers
+from test_api_server import free_port
+
 from bsb_explorer import engine
 from bsb_explorer.api.guard import MAX_BODY
 from bsb_explorer.conditions import ReducedCondition
 from bsb_explorer.store import Store
-from test_api_server import free_port
 
 CURVE = {"torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
 TOKEN = "file-token-4a1f"
@@ -64,7 +64,7 @@ def raw(port: int, data: bytes) -> tuple[int, bytes, bytes]:
 
 
 def post_head(port: int, length: int, *headers: str) -> bytes:
-    lines = [f"POST /api/solves HTTP/1.1", f"Host: 127.0.0.1:{port}", "Content-Type: application/json",
+    lines = ["POST /api/solves HTTP/1.1", f"Host: 127.0.0.1:{port}", "Content-Type: application/json",
              f"Content-Length: {length}", *headers]
     return ("\r\n".join(lines) + "\r\n\r\n").encode()
 
