@@ -22,7 +22,7 @@ READ_ONLY = textwrap.dedent("""
     from bsb_explorer.cli import main
 
     db = sys.argv[1]
-    with TestClient(create_app(db, workers=0)) as client:
+    with TestClient(create_app(db, workers=0), base_url="http://127.0.0.1") as client:
         for url in ("/api/bsb/curve?torque_scale=1&bos_scale=1&direction=forward",
                     "/api/bsb/point?torque_scale=1&bos_scale=1&direction=forward&mass=0.5",
                     "/api/op3/height-curve?mass=0.6&step_length=0", "/api/op3/basin?mass=0.6&hip_height=0.19",
