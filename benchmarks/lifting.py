@@ -14,7 +14,7 @@ import argparse
 import json
 import time
 
-from bsb_explorer import engine
+from bsb_explorer import engine, sweeps_op3
 from bsb_explorer.conditions import LiftingCondition
 from bsb_explorer.problems import lifting
 
@@ -29,7 +29,7 @@ def main() -> None:
     args = parser.parse_args()
     for mass in sorted({0.0, args.mass}):
         start = time.perf_counter()
-        points = lifting.basin_points(mass)
+        points = sweeps_op3.basin_points(mass)
         print(f"basin BSB({mass:g} kg), {len(points['com_x'])} CoM X x 2 directions: "
               f"{time.perf_counter() - start:6.1f} s now, {points['solve_time_s']:6.1f} s of solves when computed")
     results = []
@@ -50,7 +50,7 @@ def main() -> None:
     builds = ", ".join(f"{name} x{n}: {phase.build_time_s:.2f} s" for (name, n), phase in phases)
     print(f"\nbuilt phase NLPs (name x knot intervals): {builds}")
     for v in args.probe:
-        r = lifting.solve_task("hold", args.mass, "bsb", probe_velocity=v)
+        r = lifting.solve_task("hold", args.mass, "bsb", sweeps_op3.basin_points(args.mass), probe_velocity=v)
         s = r["standing_state"]
         print(f"probe xdot(T1) {v:+.3f} m/s: inside BSB {s['inside_bsb'] if s else None}, "
               + ", ".join(f"{p['name']} {p['status']} (cost {p['cost']})" for p in r["phases"]))

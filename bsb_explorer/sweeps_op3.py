@@ -9,16 +9,21 @@ sweep resumes where it stopped. Progress is a tqdm bar on stderr.
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from bsb_explorer.conditions import Op3Condition, stable_hash, stamp
+from bsb_explorer import paths
+from bsb_explorer.conditions import LiftingCondition, Op3Condition, stable_hash, stamp
+from bsb_explorer.problems.lifting import basin_mass, solve_task
+from bsb_explorer.problems.lifting_settings import STAND_HIP_HEIGHT
 from bsb_explorer.problems.op3_bsb import solve_op3, without_multipliers
 from bsb_explorer.problems.op3_settings import BASIN_CHAIN_START, BASIN_COM_X, HIP_HEIGHTS, settings
 
@@ -214,3 +219,41 @@ def chain_sweep(fixed: dict, progress: Callable[[int, int], None] | None = None)
     fields = {k: v for k, v in fixed.items() if k not in ("model", "mass")}
     points = solve_chain([Op3Condition(**fields, mass=m) for m in MASS_GRID], progress)
     return {"condition": {"model": "op3", **fields}, "points": points, "summary": chain_summary(points)}
+
+
+def basin_points(mass: float, com_x: Sequence[float] = BASIN_COM_X,
+                 hip_height: float = STAND_HIP_HEIGHT, cache_dir: Path | None = None) -> dict:
+    """Forward and backward BSB velocities (None where infeasible) of the OP3 at `com_x`, cached.
+
+    Each direction is one continuation along CoM X (`sweeps_op3.solve_chain`: warm start from the
+    neighbour, a cold start where that fails). The cache file is named by the inputs and the OP3 solver settings, so a
+    change of either recomputes it. Returns {"mass", "hip_height", "com_x", "forward", "backward",
+    "status": {direction: [...]}, "solve_time_s"}.
+    """
+    inputs = {"mass": round(float(mass), 9), "hip_height": round(float(hip_height), 9),
+              "com_x": [round(float(x), 9) for x in com_x], "op3": settings(),
+              "chains": BASIN_CHAIN_START}
+    path = Path(cache_dir or paths.data_dir() / "cache") / f"basin-{stable_hash(inputs)}.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    out = {"mass": inputs["mass"], "hip_height": inputs["hip_height"], "com_x": inputs["com_x"],
+           "status": {}, "solve_time_s": 0.0}
+    for chain in basin_chains(mass, hip_height=hip_height, com_xs=com_x):  # forward, then backward
+        # A chain runs from the side with room towards the edge: back to the order of com_x here.
+        by_x = {round(r["condition"]["com_x"], 9): r for r in solve_chain(chain)}
+        results = [by_x[x] for x in inputs["com_x"]]
+        direction = chain[0].direction
+        out[direction] = [r["velocity"] if r["success"] else None for r in results]
+        out["status"][direction] = [r["status"] for r in results]
+        out["solve_time_s"] += sum(r["solve_time_s"] for r in results)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_suffix(".partial")
+    partial.write_text(json.dumps(out))
+    partial.replace(path)  # atomic: a concurrent reader never sees half a file
+    return out
+
+
+def solve_lifting(condition: LiftingCondition) -> dict:
+    """The lifting family's solve: one task (paper Sec. 8) against the basin of its BSB points."""
+    points = basin_points(basin_mass(condition.task, condition.mass))
+    return solve_task(condition.task, condition.mass, condition.constraint, points)

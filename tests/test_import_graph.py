@@ -79,3 +79,11 @@ def test_the_graph_sees_relative_absolute_and_function_level_imports():
 def test_the_package_has_no_import_cycles():
     assert find_cycle(graph()) is None
 
+
+
+def test_problem_modules_reach_no_layer_above_them():
+    above = ("bsb_explorer.sweeps", "bsb_explorer.store", "bsb_explorer.engine", "bsb_explorer.jobs",
+             "bsb_explorer.registry", "bsb_explorer.precompute", "bsb_explorer.api")
+    for name, targets in graph().items():
+        if name.startswith("bsb_explorer.problems."):
+            assert not {t for t in targets if t.startswith(above)}, name

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from bsb_explorer import sweeps_op3
 from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import lifting
@@ -33,7 +34,8 @@ def cache(tmp_path_factory):
 
 
 def solve(task, constraint, cache):
-    return lifting.solve_task(task, MASS, constraint, basin_com_x=BASIN_COM_X, cache_dir=cache)
+    points = sweeps_op3.basin_points(lifting.basin_mass(task, MASS), BASIN_COM_X, cache_dir=cache)
+    return lifting.solve_task(task, MASS, constraint, points)
 
 
 @pytest.fixture(scope="module")

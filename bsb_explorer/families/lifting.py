@@ -10,7 +10,7 @@ FAMILY = Family(
     name="lifting",
     condition=LiftingCondition,
     settings=lifting_settings.settings,
-    solve="bsb_explorer.problems.lifting:solve_lifting",
+    solve="bsb_explorer.sweeps_op3:solve_lifting",
     module="bsb_explorer.registry",
     points=tuple(LiftingCondition(task=t, constraint=c).key()
                  for t, c in (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb"))),

@@ -25,30 +25,26 @@ total), so the hip height is what is kept: the standing pose is the BSB pose at 
 with the task's CoM X, which is what makes the BSB constraint at T1 valid (Sec. 6.2, last
 paragraph). Its CoM Y comes out at 0.250 m (0.6 kg).
 
-The BSB threshold is the linearised basin (`analysis.basin`) of BSB points solved with `solve_op3`
-(forward and backward) along the CoM X range of the paper's Fig. 9 at hip height 0.19 m, cached
-on disk by their inputs and the OP3 solver settings.
+The BSB threshold is the linearised basin (`analysis.basin`) of BSB points (forward and backward)
+along the CoM X range of the paper's Fig. 9 at hip height 0.19 m, which the caller solves or reads
+(`sweeps_op3.basin_points`) and passes in.
 """
 
 from __future__ import annotations
 
 import functools
-import json
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 
-from bsb_explorer import paths
 from bsb_explorer.analysis.basin import HalfPlanes, linear_basin
-from bsb_explorer.conditions import LiftingCondition, stable_hash
 from bsb_explorer.models import op3, op3_pose
-from bsb_explorer.problems import op3_bsb, op3_settings
+from bsb_explorer.problems import op3_formulation as formulation
+from bsb_explorer.problems import op3_settings
 from bsb_explorer.problems.bspline import UniformBSpline
 from bsb_explorer.problems.lifting_settings import (
     COP_MARGIN,
@@ -75,42 +71,15 @@ _MOVING = [k for k in range(len(_FREE)) if k != _HEAD]  # the neck is fixed at 0
 
 
 # --- the basin --------------------------------------------------------------------------------------
-def basin_points(mass: float, com_x: Sequence[float] = op3_settings.BASIN_COM_X,
-                 hip_height: float = STAND_HIP_HEIGHT, cache_dir: Path | None = None) -> dict:
-    """Forward and backward BSB velocities (None where infeasible) of the OP3 at `com_x`, cached.
-
-    Each direction is one continuation along CoM X (`sweeps_op3.solve_chain`: warm start from the
-    neighbour, a cold start where that fails). The cache file is named by the inputs and the OP3 solver settings, so a
-    change of either recomputes it. Returns {"mass", "hip_height", "com_x", "forward", "backward",
-    "status": {direction: [...]}, "solve_time_s"}.
-    """
-    inputs = {"mass": round(float(mass), 9), "hip_height": round(float(hip_height), 9),
-              "com_x": [round(float(x), 9) for x in com_x], "op3": op3_settings.settings(),
-              "chains": op3_settings.BASIN_CHAIN_START}
-    path = Path(cache_dir or paths.data_dir() / "cache") / f"basin-{stable_hash(inputs)}.json"
-    if path.exists():
-        return json.loads(path.read_text())
-    from ..sweeps_op3 import basin_chains, solve_chain
-
-    out = {"mass": inputs["mass"], "hip_height": inputs["hip_height"], "com_x": inputs["com_x"],
-           "status": {}, "solve_time_s": 0.0}
-    for chain in basin_chains(mass, hip_height=hip_height, com_xs=com_x):  # forward, then backward
-        # A chain runs from the side with room towards the edge: back to the order of com_x here.
-        by_x = {round(r["condition"]["com_x"], 9): r for r in solve_chain(chain)}
-        results = [by_x[x] for x in inputs["com_x"]]
-        direction = chain[0].direction
-        out[direction] = [r["velocity"] if r["success"] else None for r in results]
-        out["status"][direction] = [r["status"] for r in results]
-        out["solve_time_s"] += sum(r["solve_time_s"] for r in results)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_suffix(".partial")
-    partial.write_text(json.dumps(out))
-    partial.replace(path)  # atomic: a concurrent reader never sees half a file
-    return out
+def basin_mass(task: Task, mass: float) -> float:
+    """The object mass of the BSB the task is judged against: its own, or 0 for the release, whose
+    threshold is on the robot's CoM without the object (eq. 25)."""
+    return 0.0 if TASKS[task].release else float(mass)
 
 
 def basin_half_planes(points: dict) -> HalfPlanes | None:
-    """The linearised (inner) basin of `basin_points`, None if fewer than two CoM X have both bounds."""
+    """The linearised (inner) basin of BSB points {"com_x", "forward", "backward"} (`sweeps_op3.basin_points`),
+    None if fewer than two CoM X have both bounds."""
     def arr(v):
         return np.array([np.nan if x is None else x for x in v], dtype=float)
 
@@ -157,7 +126,7 @@ class _Phase:
     def split(self, x) -> tuple[np.ndarray, np.ndarray]:
         """Control points of the free coordinates (n x 5) and of the alphas (n x 3)."""
         x = np.asarray(x, dtype=float).ravel()
-        nz, na = len(_FREE), len(op3_bsb.ALPHAS)
+        nz, na = len(_FREE), len(formulation.ALPHAS)
         return x[: self.n * nz].reshape(nz, self.n).T, x[self.n * nz: self.n * (nz + na)].reshape(na, self.n).T
 
     @staticmethod
@@ -183,7 +152,7 @@ def _simpson(n_sub: int) -> np.ndarray:
 @functools.cache
 def _instant() -> ca.Function:
     """The OP3 BSB problem's function of one instant, at sl = 0 with the paper's masses."""
-    return op3_bsb._instant(0.0, "paper")
+    return formulation.instant(0.0, "paper")
 
 
 def _sample_function(weight: float) -> tuple[ca.Function, np.ndarray, np.ndarray]:
@@ -194,10 +163,10 @@ def _sample_function(weight: float) -> tuple[ca.Function, np.ndarray, np.ndarray
     sample, built once: measured on the hold's squat-to-stand (73 samples), 0.4 s to build and 3 s
     to solve, where the graph expanded to SX through the control points took 33 s and 7.5 s."""
     args = {"z": ca.SX.sym("z", len(_FREE)), "zd": ca.SX.sym("zd", len(_FREE)),
-            "zdd": ca.SX.sym("zdd", len(_FREE)), "alpha": ca.SX.sym("alpha", len(op3_bsb.ALPHAS)),
+            "zdd": ca.SX.sym("zdd", len(_FREE)), "alpha": ca.SX.sym("alpha", len(formulation.ALPHAS)),
             "m": ca.SX.sym("m")}
     out = _instant().call(args)
-    exprs, lo, hi = op3_bsb._path_rows(out, weight)
+    exprs, lo, hi = formulation.path_rows(out, weight)
     outputs = [ca.vertcat(*exprs), ca.sumsqr(out["tau"]), out["com"], out["com_vel"], out["com_acc"],
                out["force2"][1], out["moment2"]]
     f = ca.Function("lifting_sample", list(args.values()), outputs, list(args),
@@ -229,7 +198,7 @@ def _build_phase(name: str, intervals: int) -> _Phase:
     start = time.perf_counter()
     tree = op3_pose.stance_model("paper")[0]
     spline = UniformBSpline(intervals + op3_settings.DEGREE, 1.0, op3_settings.DEGREE)
-    n, nz, na = spline.n_ctrl, len(_FREE), len(op3_bsb.ALPHAS)
+    n, nz, na = spline.n_ctrl, len(_FREE), len(formulation.ALPHAS)
     P, A = ca.MX.sym("P", n, nz), ca.MX.sym("A", n, na)
     duration, mass = ca.MX.sym("duration"), ca.MX.sym("mass")
     weight = (tree.mass + 1.0) * op3.GRAVITY  # fixed force scale, as in the BSB problem
@@ -283,7 +252,7 @@ def _build_phase(name: str, intervals: int) -> _Phase:
 
 def _box(phase: _Phase) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Default variable bounds as control-point arrays (P lo, P hi, A lo, A hi)."""
-    n, nz, na = phase.n, len(_FREE), len(op3_bsb.ALPHAS)
+    n, nz, na = phase.n, len(_FREE), len(formulation.ALPHAS)
     plo, phi = np.full((n, nz), -np.inf), np.full((n, nz), np.inf)
     plo[:, _HEAD] = phi[:, _HEAD] = 0.0  # neck fixed upright (Sec. 6.2)
     plo[:, _ARM], phi[:, _ARM] = op3.JOINT_LIMITS[op3.ARMS[0]]
@@ -322,7 +291,7 @@ def _phase_trajectory(phase: _Phase, x, t0: float, duration: float, mass: float)
     the object mass of every frame."""
     s = phase.spline.sample_times(REPORT_SAMPLES)
     values = phase.evaluate(x, duration, mass, s)
-    traj = op3_bsb._trajectory(values, t0 + duration * s)
+    traj = formulation.trajectory(values, t0 + duration * s)
     robot = phase.evaluate(x, duration, 0.0, s)
     traj["robot_com"], traj["robot_com_vel"] = robot["com"].tolist(), robot["com_vel"].tolist()
     traj["object_mass"] = [float(mass)] * len(s)
@@ -351,19 +320,17 @@ def _not_attempted(name: str, why: str) -> dict:
     return {"name": name, "status": why, "success": False, "iterations": 0, "solve_time_s": 0.0, "cost": None}
 
 
-def solve_task(task: Task, mass: float = 0.6, constraint: Constraint = "bsb",
-               basin_com_x: Sequence[float] = op3_settings.BASIN_COM_X, cache_dir: Path | None = None,
+def solve_task(task: Task, mass: float, constraint: Constraint, points: dict,
                probe_velocity: float | None = None) -> dict:
     """Solve one lifting task (paper Sec. 6.2, 8); never raises for an infeasible task.
 
-    `basin_com_x`: the CoM X samples of the BSB whose linearisation is the threshold at T1 (the
-    default is the paper's Fig. 9 range); `cache_dir`: where BSB points are cached.
+    `points`: the forward and backward BSB points at hip height 0.19 m of the object mass
+    `basin_mass(task, mass)` (`sweeps_op3.basin_points`), whose linearisation is the threshold at T1.
     `probe_velocity`: instead of the threshold, pin the CoM X velocity at T1 (of the CoM the basin
     judges) to this value, to test the basin's prediction that stabilisation fails beyond it.
     """
     spec = TASKS[task]
     basin_mass = 0.0 if spec.release else float(mass)
-    points = basin_points(basin_mass, basin_com_x, cache_dir=cache_dir)
     planes = basin_half_planes(points)
     result = {"model": "lifting", "velocity": None, "T1": spec.t1, "T2": spec.t2, "settings": settings(),
               "basin": {"mass": basin_mass, "hip_height": STAND_HIP_HEIGHT, "com": "robot" if spec.release else "total",
@@ -454,8 +421,3 @@ def _summary(result: dict, phases: list[dict], parts: list[dict] | None, planes:
             "bsb_velocity_range": planes.velocity_bounds(x) if planes else None,
             "total_com_x": first["com"][-1][0], "total_com_xdot": first["com_vel"][-1][0]}
     return out
-
-
-def solve_lifting(condition: LiftingCondition) -> dict:
-    """The engine's entry point: one lifting task, object mass and threshold (paper Sec. 8)."""
-    return solve_task(condition.task, condition.mass, condition.constraint)

@@ -33,20 +33,18 @@ import numpy as np
 
 from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.models import op3, op3_pose
+from bsb_explorer.problems import op3_formulation as formulation
 from bsb_explorer.problems.bspline import UniformBSpline
 from bsb_explorer.problems.op3_settings import (
     DEGREE,
     INTERVALS,
     IPOPT,
     SAMPLES,
-    STRAIGHT_KNEE,
     WARM_IPOPT,
     horizon,
     settings,
 )
 
-ALPHAS = ("alpha1", "alpha2", "alpha5")
-ACTIVE_TOL = 1e-4
 _FREE = [group[0] for group in op3_pose.FREE_COORDINATES]
 
 
@@ -87,95 +85,16 @@ class _Problem:
 _SOLVERS: dict[tuple[float, str], _Problem] = {}
 
 
-def _instant(step_length: float, masses: str) -> ca.Function:
-    """(z, zd, zdd, alpha, m) -> everything at one instant: coordinates, torques, wrenches, CoM."""
-    tree, stance, _ = op3_pose.stance_model(masses)
-    z, zd, zdd = (ca.SX.sym(s, stance.nz) for s in ("z", "zd", "zdd"))
-    alpha = ca.SX.sym("alpha", len(ALPHAS))
-    m = ca.SX.sym("m")
-    soles = op3_pose.sole_positions(step_length)
-    q, qd, qdd, cos_knee = stance(z, zd, zdd, soles)
-    motion = tree.motion(ca.vertsplit(q), ca.vertsplit(qd), ca.vertsplit(qdd))
-    objects = {f: m / len(op3.HAND_FRAMES) for f in op3.HAND_FRAMES}
-    tau_free = motion.rnea(objects)
-    bx, bz, bp = (tree.index(n) for n in op3.BASE_JOINTS)
-    if not (tree.joints[bp].revolute and tree.joints[bp].axis == 1.0):
-        raise ValueError("the floating base must end in a counterclockwise pitch joint")
-    total = (tau_free[bx], tau_free[bz])  # contact force the motion needs (eq. 2)
-    base_pos = motion.pos[bp]
-    sole_frames = [op3.SOLE_FRAMES[s] for s in op3_pose.STANCE_ORDER]
-    r1, r2 = (motion.frame(f)[0] for f in sole_frames)
-    a1, a2, a5 = ca.vertsplit(alpha)
-    fn1 = a1 * total[1]
-    f1 = ((2 * a2 - 1) * op3.MU * fn1, fn1)
-    cop1 = op3.SOLE_HEEL + a5 * (op3.SOLE_TOE - op3.SOLE_HEEL)
-    m1 = cop1 * fn1
-    f2 = (total[0] - f1[0], total[1] - f1[1])
-
-    def moment_about(point, frame_pos, force, moment):
-        return moment + (frame_pos[0] - point[0]) * force[1] - (frame_pos[1] - point[1]) * force[0]
-
-    # the base pitch row of eq. 1: both feet's moments about the base equal what the motion needs (eq. 3)
-    m2 = tau_free[bp] - moment_about(base_pos, r1, f1, m1) - moment_about(base_pos, r2, f2, 0.0)
-    wrenches = [(sole_frames[0], f1, m1), (sole_frames[1], f2, m2)]
-    tau = motion.rnea(objects, external=wrenches)
-    c, cd, cdd = motion.com(objects)
-    linear, angular = motion.centroidal_momentum(objects)
-    hdot = moment_about(c, r1, f1, m1) + moment_about(c, r2, f2, m2)  # rate of H about the CoM
-    actuated = [tree.index(n) for n in op3.ACTUATED_JOINTS]
-    clearance = [motion.frame(f)[0][1] for f in op3.CLEARANCE_FRAMES]
-    outputs = {
-        "q": q, "qd": qd, "qdd": qdd, "cos_knee": cos_knee,
-        "tau": ca.vertcat(*[tau[i] for i in actuated]),
-        "base_residual": ca.vertcat(*[tau[i] for i in (bx, bz, bp)]),
-        "force1": ca.vertcat(*f1), "force2": ca.vertcat(*f2), "moment1": m1, "moment2": m2,
-        "com": ca.vertcat(*c), "com_vel": ca.vertcat(*cd), "com_acc": ca.vertcat(*cdd),
-        "L": ca.vertcat(*linear), "H": angular, "Hdot": hdot, "clearance": ca.vertcat(*clearance),
-    }
-    return ca.Function("op3_instant", [z, zd, zdd, alpha, m], list(outputs.values()),
-                       ["z", "zd", "zdd", "alpha", "m"], list(outputs.keys()))
-
-
-def _path_rows(out: dict, weight: float):
-    """Sampled path constraints g with bounds: (rows, lower, upper) as lists."""
-    rows, lo, hi = [], [], []
-
-    def add(expr, lower, upper):
-        n = expr.shape[0]
-        rows.append(expr)
-        lo.extend(np.broadcast_to(lower, n))
-        hi.extend(np.broadcast_to(upper, n))
-
-    names = list(op3.JOINT_NAMES)
-    unique = [n for n in op3.ACTUATED_JOINTS if n != op3.ARMS[1]]  # identical arms: one suffices
-    tau_rows = [op3.ACTUATED_JOINTS.index(n) for n in unique]
-    tau = out["tau"][tau_rows] / op3.TORQUE_LIMIT
-    speed = ca.vertcat(*[out["qd"][names.index(n)] for n in unique]) / op3.SPEED_LIMIT
-    add(tau, -1.0, 1.0)
-    add(speed, -1.0, 1.0)
-    add(tau + speed, -1.0, 1.0)  # the hexagon: motoring quadrants cut by stall-to-no-load lines
-    legs = [n for side in op3_pose.STANCE_ORDER for n in op3.LEGS[side]]
-    add(ca.vertcat(*[out["q"][names.index(n)] for n in legs]),
-        [op3.JOINT_LIMITS[n][0] for n in legs], [op3.JOINT_LIMITS[n][1] for n in legs])
-    add(out["cos_knee"], -1.0, math.cos(STRAIGHT_KNEE))
-    ft2, fn2 = out["force2"][0] / weight, out["force2"][1] / weight
-    m2 = out["moment2"] / weight
-    add(ca.vertcat(fn2, ft2 + op3.MU * fn2, op3.MU * fn2 - ft2, m2 - op3.SOLE_HEEL * fn2, op3.SOLE_TOE * fn2 - m2),
-        0.0, ca.inf)
-    add(out["clearance"], 0.0, ca.inf)
-    return rows, lo, hi
-
-
 def _build(step_length: float, masses: str) -> _Problem:
     start = time.perf_counter()
     tree, stance, _ = op3_pose.stance_model(masses)
     duration = horizon(step_length)
     spline = UniformBSpline(INTERVALS + DEGREE, duration, DEGREE)
-    n, nz, na = spline.n_ctrl, stance.nz, len(ALPHAS)
+    n, nz, na = spline.n_ctrl, stance.nz, len(formulation.ALPHAS)
     P = ca.SX.sym("P", n, nz)
     m = ca.SX.sym("m")
     sign = ca.SX.sym("sign")
-    instant = _instant(step_length, masses)
+    instant = formulation.instant(step_length, masses)
     weight_ref = (tree.mass + 1.0) * op3.GRAVITY  # fixed scale of forces, keeps rows well conditioned
 
     times = spline.sample_times(SAMPLES)
@@ -191,7 +110,7 @@ def _build(step_length: float, masses: str) -> _Problem:
     outs = dict(zip(instant.name_out(), outs))
     rows, lo, hi = [ca.vec(U - lifted)], [0.0] * U.numel(), [0.0] * U.numel()
     for k in range(len(times)):
-        rk, lk, hk = _path_rows({key: val[:, k] for key, val in outs.items()}, weight_ref)
+        rk, lk, hk = formulation.path_rows({key: val[:, k] for key, val in outs.items()}, weight_ref)
         rows += rk
         lo += lk
         hi += hk
@@ -238,7 +157,7 @@ def _split(prob: _Problem, x) -> tuple[np.ndarray, np.ndarray]:
     """Control points (n x free coordinates) and alphas (3 x samples) of a decision vector."""
     n = prob.spline.n_ctrl
     x = np.asarray(x, dtype=float).ravel()
-    return x[: n * prob.nz].reshape(prob.nz, n).T, x[n * prob.nz:].reshape(-1, len(ALPHAS)).T
+    return x[: n * prob.nz].reshape(prob.nz, n).T, x[n * prob.nz:].reshape(-1, len(formulation.ALPHAS)).T
 
 
 def evaluate(prob: _Problem, x, mass: float, times) -> dict[str, np.ndarray]:
@@ -253,42 +172,7 @@ def evaluate(prob: _Problem, x, mass: float, times) -> dict[str, np.ndarray]:
 
 def _cold_start(prob: _Problem, z0) -> np.ndarray:
     P = np.tile(np.asarray(z0, dtype=float), (prob.spline.n_ctrl, 1))
-    return np.r_[P.T.ravel(), np.full(len(ALPHAS) * len(prob.times), 0.5)]
-
-
-def _active(values: dict, weight: float) -> dict[str, bool]:
-    """Which limits bind, at t = 0 and anywhere on the samples (slack below ACTIVE_TOL)."""
-    def near(v, bound):
-        return np.abs(np.abs(v) - bound) < ACTIVE_TOL * max(bound, 1.0)
-
-    tau = values["tau"] / op3.TORQUE_LIMIT
-    names = list(op3.JOINT_NAMES)
-    speed = values["qd"][:, [names.index(n) for n in op3.ACTUATED_JOINTS]] / op3.SPEED_LIMIT
-    torque = near(tau, 1.0) | near(tau + speed, 1.0)
-    fn = np.stack([values["force1"][:, 1], values["force2"][:, 1]], axis=1)
-    ft = np.stack([values["force1"][:, 0], values["force2"][:, 0]], axis=1)
-    moment = np.stack([values["moment1"][:, 0], values["moment2"][:, 0]], axis=1)
-    tol = ACTIVE_TOL * weight
-    cop = ((np.abs(moment - op3.SOLE_TOE * fn) < tol * op3.SOLE_TOE)
-           | (np.abs(moment - op3.SOLE_HEEL * fn) < tol * op3.SOLE_TOE))
-    friction = np.abs(np.abs(ft) - op3.MU * fn) < tol
-    return {"torque_t0": bool(torque[0].any()), "torque_any": bool(torque.any()),
-            "cop": bool(cop[0].any()), "cop_any": bool(cop.any()),
-            "velocity_limit": bool(near(speed, 1.0).any()), "friction": bool(friction.any())}
-
-
-def _trajectory(values: dict, times) -> dict:
-    names = list(op3.JOINT_NAMES)
-    contacts = []
-    for p, side in enumerate(op3_pose.STANCE_ORDER, start=1):
-        force, moment = values[f"force{p}"], values[f"moment{p}"][:, 0]
-        cop = np.where(np.abs(force[:, 1]) > 1e-12, moment / np.where(force[:, 1] == 0, 1, force[:, 1]), 0.0)
-        contacts.append({"frame": op3.FOOT_LINKS[side], "force": force.tolist(), "moment": moment.tolist(),
-                         "cop": cop.tolist()})
-    return {"joint_names": names, "t": list(map(float, times)), "q": values["q"].tolist(),
-            "qdot": values["qd"].tolist(), "qddot": values["qdd"].tolist(), "tau": values["tau"].tolist(),
-            "tau_names": list(op3.ACTUATED_JOINTS), "com": values["com"].tolist(),
-            "com_vel": values["com_vel"].tolist(), "contacts": contacts}
+    return np.r_[P.T.ravel(), np.full(len(formulation.ALPHAS) * len(prob.times), 0.5)]
 
 
 REPORT_POINTS = 8 * INTERVALS + 1
@@ -349,12 +233,13 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
         "velocity": float(values["com_vel"][0, 0]) if success else None,
         "success": success, "status": stats["return_status"], "iterations": int(stats["iter_count"]),
         "solve_time_s": elapsed,
-        "active": _active(evaluate(prob, x, condition.mass, prob.spline.sample_times(SAMPLES)), weight),
+        "active": formulation.active_flags(evaluate(prob, x, condition.mass, prob.spline.sample_times(SAMPLES)),
+                                           weight),
         "momentum_rates": {"Hdot": float(values["Hdot"][0, 0]),
                            "Ldot_x": float(values["force1"][0, 0] + values["force2"][0, 0])},
         "com_y": float(pose["com"][1]),
         "pose": {"joint_names": pose["joint_names"], "q": pose["q"], "com": pose["com"]},
-        "trajectory": _trajectory(values, times),
+        "trajectory": formulation.trajectory(values, times),
         "warm_start": warm_start,
     }
 
@@ -372,4 +257,4 @@ def resample(result: dict, points: int | None = None) -> dict:
     condition = Op3Condition(**result["condition"])
     prob = problem(condition.step_length, condition.masses)
     times = prob.times if points is None else np.linspace(0.0, prob.spline.duration, points)
-    return _trajectory(evaluate(prob, result["warm_start"]["x"], condition.mass, times), times)
+    return formulation.trajectory(evaluate(prob, result["warm_start"]["x"], condition.mass, times), times)
