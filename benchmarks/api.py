@@ -20,12 +20,10 @@ import os
 import random
 import re
 import socket
-import sqlite3
 import subprocess
 import sys
 import tempfile
 import time
-from contextlib import closing
 from pathlib import Path
 from urllib.parse import urlencode
 
@@ -34,7 +32,7 @@ import numpy as np
 from bsb_explorer import paths
 from bsb_explorer.conditions import ReducedCondition
 from bsb_explorer.jobs import DaskExecutor, JobQueue, LocalExecutor
-from bsb_explorer.store import Store
+from bsb_explorer.store import Store, copy_database
 
 HOST = "127.0.0.1"
 LENGTH = re.compile(rb"content-length:\s*(\d+)", re.IGNORECASE)
@@ -100,8 +98,7 @@ def _load(port: int, paths_: list[str], clients: int, requests: int) -> dict:
 def copy_db(db: Path, folder: Path) -> Path:
     """A copy of `db` in `folder` for the server to work on (it writes its jobs there)."""
     copy = folder / "bsb.sqlite"
-    with closing(sqlite3.connect(db)) as source, closing(sqlite3.connect(copy)) as target:
-        source.backup(target)  # consistent even while a build is writing to `db`
+    copy_database(db, copy)  # consistent even while a build is writing to `db`
     return copy
 
 

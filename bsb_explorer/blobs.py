@@ -1,4 +1,5 @@
-"""Compression of the stored result blobs (trajectory, pose): zlib, or zstd with a dictionary.
+"""Compression of the stored result blobs (trajectory, pose): zlib, or zstd with a dictionary, and the
+significant digits each model's numbers are stored with.
 
 A blob is a few kilobytes of JSON numbers, too small for a compressor to learn its structure on its
 own. A zstd dictionary trained on one model's blobs of a shipped database gives it that structure:
@@ -11,7 +12,9 @@ from __future__ import annotations
 
 import zlib
 from collections.abc import Callable, Sequence
+from typing import Any
 
+import numpy as np
 import zstandard
 
 DICTIONARY_BYTES = 32768
@@ -62,3 +65,35 @@ def decode(blob: bytes, dictionary: Callable[[int], zstandard.ZstdCompressionDic
         return zlib.decompress(blob)
     ident = dictionary_id(blob)
     return zstandard.ZstdDecompressor(dict_data=None if ident is None else dictionary(ident)).decompress(blob)
+
+
+# Significant digits of the numbers in a stored trajectory (the objective, limits and momenta keep full
+# precision in their columns). The ~22,000 reduced-order solves are animated, never plotted joint by
+# joint: 3 digits keep the shipped file near its 50 MB budget. The few OP3 and lifting solves are
+# plotted over time, where 3 digits would show as steps.
+DIGITS = {"reduced": 3}
+DEFAULT_DIGITS = 4
+
+
+def digits(model: str) -> int:
+    """The significant digits of `model`'s stored trajectories."""
+    return DIGITS.get(model, DEFAULT_DIGITS)
+
+
+def significant(obj: Any, digits: int) -> Any:
+    """`obj` with every float array rounded to `digits` significant digits (as numpy arrays)."""
+    if isinstance(obj, dict):
+        return {k: significant(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)) and obj:
+        first = obj[0][0] if isinstance(obj[0], (list, tuple)) and obj[0] else obj[0]
+        if isinstance(first, float):
+            try:
+                a = np.asarray(obj, dtype=float)
+            except ValueError:  # ragged: round its rows one by one
+                return [significant(v, digits) for v in obj]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                exponent = np.floor(np.log10(np.abs(a)))
+            scale = 10.0 ** (digits - 1 - np.where(np.isfinite(exponent), exponent, 0))
+            return np.round(a * scale) / scale
+        return [significant(v, digits) for v in obj]
+    return obj

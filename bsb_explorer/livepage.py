@@ -8,11 +8,10 @@ imported only when a browser is asked for.
 from __future__ import annotations
 
 import socket
-import sqlite3
 import threading
 import time
 from collections.abc import Iterator
-from contextlib import closing, contextmanager
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,14 +40,14 @@ def free_port() -> int:
 def working_db(target: Path) -> Path:
     """A writable database at `target`: a copy of the shipped one (SQLite's backup API, so a database
     still being built copies consistently), with any of FALLBACK_SWEEPS it lacks solved here (about
-    5 s a sweep), so the page always has the paper's reference curves to draw. The copy is finalized
-    like a shipped file: a build's queued jobs would otherwise run ahead of the caller's."""
+    5 s a sweep), so the page always has the paper's reference curves to draw. The copy's jobs are
+    dropped: a build's queued jobs would otherwise run ahead of the caller's."""
     shipped = paths.shipped_db()
-    if shipped.exists():
-        with closing(sqlite3.connect(shipped)) as src, closing(sqlite3.connect(target)) as dst:
-            src.backup(dst)
     from .jobs import sweep_task
-    from .store import Store
+    from .store import Store, copy_database
+
+    if shipped.exists():
+        copy_database(shipped, target)
 
     store = Store(target)
     try:
@@ -56,7 +55,7 @@ def working_db(target: Path) -> Path:
             fixed = {"torque_scale": torque_scale, "bos_scale": bos_scale, "direction": "forward"}
             if store.curve_summary("reduced", fixed) is None:
                 store.put_sweep(sweep_task({"model": "reduced", "condition": fixed}, lambda done, total: None))
-        store.finalize()
+        store.clear_jobs()
     finally:
         store.close()
     return target

@@ -10,8 +10,6 @@ of the shipped database in the user data directory.
 from __future__ import annotations
 
 import os
-import sqlite3
-from contextlib import closing
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
@@ -57,6 +55,8 @@ def user_db() -> Path:
 def writable_db(db: str | Path | None = None) -> Path:
     """The database a server writes to: `db` if given, else the user copy, made from the shipped
     database the first time (SQLite's backup API, so a live or WAL-mode source copies consistently)."""
+    from .store.files import copy_database
+
     if db is not None:
         return Path(db)
     target = user_db()
@@ -64,11 +64,7 @@ def writable_db(db: str | Path | None = None) -> Path:
     if not target.exists() and source.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_suffix(".partial")
-        # immutable: the shipped file may sit in a read-only site-packages, where SQLite cannot make
-        # its -shm/-wal files.
-        src = sqlite3.connect(f"file:{source}?immutable=1", uri=True)
-        with closing(src), closing(sqlite3.connect(partial)) as dst:
-            src.backup(dst)
+        copy_database(source, partial)
         partial.replace(target)
     return target
 

@@ -90,10 +90,9 @@ def main() -> None:
     args = parser.parse_args()
     store = Store(args.db, readonly=True)
     lines = [line for sl in STEP_LENGTHS for line in height_tables(store, sl)] + basin_table(store)
-    statuses = Counter(r[0] for r in store.db.execute(
-        "SELECT status FROM results WHERE model = 'op3' AND settings_hash = ?", [store.settings("op3")[1]]))
-    solved = store.db.execute("SELECT count(*) FROM results WHERE model = 'op3' AND settings_hash = ? AND success = 1",
-                              [store.settings("op3")[1]]).fetchone()[0]
+    points = store.points("op3", {}, order_by="status")
+    statuses = Counter(p["status"] for p in points)
+    solved = sum(p["success"] for p in points)
     lines.append(f"{sum(statuses.values())} OP3 NLPs, {solved} solved; statuses: {dict(statuses.most_common())}")
     print("\n".join(lines))
 

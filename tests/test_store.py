@@ -1,14 +1,13 @@
-"""The results store: schema, round trips, keys that never mix settings, the response cache, jobs."""
+"""The results store: schema, round trips, keys that never mix settings, jobs."""
 
 import sqlite3
-import time
 
 import numpy as np
 import pytest
 
 from bsb_explorer import engine
 from bsb_explorer.conditions import ReducedCondition
-from bsb_explorer.store import SCHEMA_VERSION, SYNC_S, QueueFull, Store, blob_digits, condition_columns
+from bsb_explorer.store import SCHEMA_VERSION, QueueFull, Store, blob_digits, condition_columns
 
 CURVE = {"model": "reduced", "torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
 
@@ -81,32 +80,6 @@ def test_float_noise_in_a_condition_finds_the_same_row(store, solved):
     store.put_results(solved)
     assert store.get_result(ReducedCondition(torque_scale=0.1 + 0.9, mass=0.1 * 5)) is not None
     assert len(store.curve("reduced", {**CURVE, "torque_scale": 0.3 + 0.7})["points"]) == 3
-
-
-def test_cache_drops_only_what_a_write_touches(store, solved):
-    def cached(fixed):
-        return store.cached_json(("curve", *sorted(fixed.items())), fixed, lambda: store.curve("reduced", fixed))
-
-    other = {**CURVE, "bos_scale": 2.0}
-    store.put_results(solved[:1])
-    first, unrelated = cached(CURVE), cached(other)
-    assert cached(CURVE) is first and unrelated.body is None
-    store.put_results(solved[1:2])
-    assert cached(CURVE) is not first and b'"mass":0.5' in cached(CURVE).body
-    assert cached(other) is unrelated
-
-
-def test_a_write_by_another_process_clears_the_cache(tmp_path, solved):
-    path = tmp_path / "bsb.sqlite"
-    reader, writer = Store(path), Store(path)
-
-    def cached():
-        return reader.cached_json(("curve",), CURVE, lambda: reader.curve("reduced", CURVE))
-
-    assert cached().body is None
-    writer.put_results(solved)
-    time.sleep(SYNC_S)  # the reader looks for foreign writes this often
-    assert cached().body is not None
 
 
 def test_jobs_dedupe_by_key_cap_per_client_and_requeue(store):

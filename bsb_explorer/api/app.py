@@ -28,6 +28,7 @@ from .. import paths, registry
 from ..jobs import JobQueue, make_executor
 from ..store import ModelUnavailable, Store
 from . import routes_bsb, routes_jobs
+from .cache import ResponseCache
 from .deps import OrjsonResponse
 from .guard import LOOPBACK_NAMES, MAX_BODY, Guard
 
@@ -109,6 +110,7 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
                   description="Balanced state boundaries of a humanoid holding an object: stored results and a "
                               "solve queue. See docs/API.md.")
     app.state.store = store
+    app.state.cache = ResponseCache(store)
     app.state.queue = queue
     app.state.token = token
     app.state.viewer = viewer

@@ -14,7 +14,8 @@ from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, ValidationError
 
 from ..jobs import JobQueue
-from ..store import Cached, Store
+from ..store import Store
+from .cache import Cached
 
 HINT = "POST /api/solves"
 
@@ -68,7 +69,7 @@ def result_response(request: Request, condition: Any, missing: str) -> Response:
     """The full stored result of a condition (cached), or 404 with the hint."""
     store: Store = request.app.state.store
     key, cache_key = _result_keys(condition)
-    cached = store.cached_json(cache_key, key, lambda: store.get_result(condition))
+    cached = request.app.state.cache.json(cache_key, key, lambda: store.get_result(condition))
     return cached_response(request, cached, missing)
 
 

@@ -61,7 +61,7 @@ async def models(request: Request) -> Response:
     """Every model, whether this build solves it, and the valid range of each parameter."""
     store = request.app.state.store
     # depends on no stored row (no row has model None): only a write by another process clears it
-    cached = store.cached_json(("models",), {"model": None},
+    cached = request.app.state.cache.json(("models",), {"model": None},
                                lambda: {"models": [_model_info(store, m) for m in registry.names()]})
     return cached_response(request, cached, "no models")
 
@@ -70,7 +70,7 @@ async def models(request: Request) -> Response:
 async def summary(request: Request) -> Response:
     """Critical and transition masses of every stored sweep."""
     store = request.app.state.store
-    cached = store.cached_json(("summary",), {}, lambda: {"rows": store.summary()})
+    cached = request.app.state.cache.json(("summary",), {}, lambda: {"rows": store.summary()})
     return cached_response(request, cached, "no summary")
 
 

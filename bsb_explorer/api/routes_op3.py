@@ -34,7 +34,7 @@ async def height_curve(request: Request) -> Response:
         return {"condition": fixed, "stored": True, "points": _renamed(points, "com_y0", "com_y"),
                 "summary": None} if points else None
 
-    cached = store.cached_json(("op3-height", *sorted(fixed.items())), fixed, build)
+    cached = request.app.state.cache.json(("op3-height", *sorted(fixed.items())), fixed, build)
     return cached_response(request, cached, "no stored OP3 points for this condition")
 
 
@@ -54,7 +54,7 @@ async def mass_curve(request: Request) -> Response:
         curve = store.curve("op3", base | {"hip_height": hip_height})
         return {**curve, "com_y": com_y, "critical_mass": (curve["summary"] or {}).get("critical_mass")}
 
-    cached = store.cached_json(("op3-mass", query.com_y, *sorted(base.items())), base, build)
+    cached = request.app.state.cache.json(("op3-mass", query.com_y, *sorted(base.items())), base, build)
     return cached_response(request, cached, "no stored OP3 points for this condition")
 
 
@@ -70,7 +70,7 @@ async def basin(request: Request) -> Response:
                              "com_x0", "com_x") for d in ("forward", "backward")}
         return {"condition": fixed, **sides} if any(sides.values()) else None
 
-    cached = store.cached_json(("op3-basin", *sorted(fixed.items())), fixed, build)
+    cached = request.app.state.cache.json(("op3-basin", *sorted(fixed.items())), fixed, build)
     return cached_response(request, cached, "no stored OP3 basin for this condition")
 
 

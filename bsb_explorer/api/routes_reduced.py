@@ -32,7 +32,7 @@ async def curve(request: Request) -> Response:
     transition (refined and analytic), critical and max feasible mass, peak velocity."""
     store: Store = request.app.state.store
     fixed, key = _curve_keys(read_query(request, ReducedCurveQuery))
-    cached = store.cached_json(key, fixed, lambda: store.curve("reduced", fixed))
+    cached = request.app.state.cache.json(key, fixed, lambda: store.curve("reduced", fixed))
     return cached_response(request, cached, "no stored curve for this condition")
 
 
