@@ -3,7 +3,7 @@
 Run: python benchmarks/lifting.py [--mass 0.6] [--json results.json] [--probe 0.0 0.2 0.4]
 Solves the lift-and-hold with the BSB threshold and with the CoP margin, and the lift-and-release,
 through the engine (so each result is stamped with its condition and settings hash). BSB points for
-the basins are solved first unless cached (`bsb_explorer.paths.data_dir()/cache`), and timed.
+the basins are read from the store (yours or the shipped one) or solved first, and timed.
 `--probe V...`: hold solves with the standing CoM X velocity pinned to each V instead of the
 threshold, to see where the stabilisation stops being feasible against the basin's prediction.
 """
@@ -14,9 +14,10 @@ import argparse
 import json
 import time
 
-from bsb_explorer import engine, sweeps_op3
+from bsb_explorer import engine, paths, sweeps_op3
 from bsb_explorer.conditions import LiftingCondition
 from bsb_explorer.problems import lifting
+from bsb_explorer.store import Store
 
 CASES = (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb"))
 
@@ -27,15 +28,18 @@ def main() -> None:
     parser.add_argument("--json", help="also write the full results to this file")
     parser.add_argument("--probe", type=float, nargs="*", default=[], help="standing CoM X velocities, m/s")
     args = parser.parse_args()
+    store = Store(paths.readable_db(None), readonly=True)
+    basins = {}
     for mass in sorted({0.0, args.mass}):
         start = time.perf_counter()
-        points = sweeps_op3.basin_points(mass)
+        points = basins[mass] = sweeps_op3.stored_basin(store, mass) or sweeps_op3.solve_basin(mass)
         print(f"basin BSB({mass:g} kg), {len(points['com_x'])} CoM X x 2 directions: "
               f"{time.perf_counter() - start:6.1f} s now, {points['solve_time_s']:6.1f} s of solves when computed")
     results = []
     for task, constraint in CASES:
         start = time.perf_counter()
-        r = engine.solve(LiftingCondition(task=task, mass=args.mass, constraint=constraint))
+        condition = LiftingCondition(task=task, mass=args.mass, constraint=constraint)
+        r = engine.solve(condition, inputs={"points": basins[lifting.basin_mass(task, args.mass)]})
         wall = time.perf_counter() - start
         s = r["standing_state"] or {}
         print(f"\n{task} / {constraint}: feasible {r['feasible']}, cost {r['cost']:.4f} N^2 m^2 s, "
@@ -50,7 +54,7 @@ def main() -> None:
     builds = ", ".join(f"{name} x{n}: {phase.build_time_s:.2f} s" for (name, n), phase in phases)
     print(f"\nbuilt phase NLPs (name x knot intervals): {builds}")
     for v in args.probe:
-        r = lifting.solve_task("hold", args.mass, "bsb", sweeps_op3.basin_points(args.mass), probe_velocity=v)
+        r = lifting.solve_task("hold", args.mass, "bsb", basins[args.mass], probe_velocity=v)
         s = r["standing_state"]
         print(f"probe xdot(T1) {v:+.3f} m/s: inside BSB {s['inside_bsb'] if s else None}, "
               + ", ".join(f"{p['name']} {p['status']} (cost {p['cost']})" for p in r["phases"]))

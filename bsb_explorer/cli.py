@@ -16,6 +16,7 @@ from pydantic import ValidationError
 
 from . import registry
 from .conditions import Op3Condition, ReducedCondition
+from .family import resolve
 
 EXIT_BAD_INPUT = 2
 
@@ -160,7 +161,9 @@ def cmd_lift(args: argparse.Namespace) -> None:
 
     condition = _condition(LiftingCondition, {"task": args.task, "mass": args.mass, "constraint": args.constraint},
                            {"task": "task", "mass": "--mass", "constraint": "--constraint"})
-    result = engine.solve(condition)
+    # the basin's BSB points from the store where it has them (the shipped database does), else solved
+    inputs = resolve(registry.get("lifting").inputs)(_read_store(args.db), condition)
+    result = engine.solve(condition, inputs=inputs)
 
     def text() -> str:
         state = result.get("standing_state") or {}
@@ -270,6 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("task", choices=["hold", "release"])
     p.add_argument("--mass", type=float, default=0.6, help="object mass, kg")
     p.add_argument("--constraint", choices=["bsb", "cop-margin"], default="bsb", help="threshold at T1")
+    p.add_argument("--db", help="the store the basin's BSB points are read from (default: yours or the shipped one)")
     p = command("model", cmd_model, "Print a model description.")
     p.add_argument("format", choices=["urdf"])
     p.add_argument("name", choices=["op3"])

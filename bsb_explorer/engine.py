@@ -12,12 +12,13 @@ from .conditions import Condition, stamp
 from .family import resolve
 
 
-def solve(condition: Condition, warm: dict | None = None) -> dict:
+def solve(condition: Condition, warm: dict | None = None, inputs: dict | None = None) -> dict:
     """Solve one condition; a solver failure is a result with `success: false`, never an exception.
-    `warm` is an earlier result of a neighbouring condition to start from, where the family uses one."""
+    `warm` is an earlier result of a neighbouring condition to start from, where the family uses one;
+    `inputs` what the family's solve reads from a store (`Family.inputs`)."""
     family = registry.get(condition.model)
     function = resolve(family.solve)
-    result = function(condition) if warm is None else function(condition, warm)
+    result = function(condition, **({"warm": warm} if warm is not None else {}), **(inputs or {}))
     return stamp(result, condition, family.settings())
 
 

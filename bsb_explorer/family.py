@@ -36,7 +36,7 @@ class Family:
     settings: Callable[[], dict]
     """The solver settings of its results, pure data: part of every storage key."""
     solve: str
-    """"module:function"(condition, warm: dict | None) -> result dict; never raises for a solver failure."""
+    """"module:function"(condition, [warm], [**inputs]) -> result dict; never raises for a solver failure."""
     module: str
     """The module whose import registers the family: a worker process imports it to find the family."""
     sweep: str | None = None
@@ -47,8 +47,14 @@ class Family:
     """The precomputed grid: one sweep over the mass for every combination of these values."""
     points: tuple[dict, ...] = ()
     """Single conditions the precomputed database holds (without a sweep)."""
-    after_suite: str | None = None
-    """"module:function"(db, workers, progress) run by the precompute build after the suite's sweeps."""
+    chain: str | None = None
+    """"module:function"(conditions, progress) -> results: conditions solved in order by continuation."""
+    chains: str | None = None
+    """"module:function"() -> [[condition key, ...], ...]: the continuations the precomputed database holds
+    (they may be another family's, e.g. the basins the lifting tasks are judged against)."""
+    inputs: str | None = None
+    """"module:function"(store, condition) -> dict: what a solve reads from the store (a worker has none),
+    passed to `solve` as keyword arguments."""
     routes: str | None = None
     """The module of its read routes (a FastAPI `router`), included by the app."""
     cli_solve: bool = False

@@ -32,6 +32,7 @@ from multiprocessing.connection import Connection
 from typing import Any, Protocol
 
 from . import registry
+from .conditions import stable_hash
 from .family import resolve
 from .store import ACTIVE_STATES, Store
 
@@ -41,11 +42,11 @@ ERROR_CHARS = 4000  # the tail of a traceback kept in a failed job's error
 
 
 def solve_task(payload: dict, progress: Progress) -> dict:
-    """One NLP: `engine.solve` of the payload's condition."""
+    """One NLP: `engine.solve` of the payload's condition, with the stored inputs it was queued with."""
     from . import engine
 
     family = registry.ensure(payload["model"], payload.get("family"))
-    return engine.solve(family.parse(payload["condition"]))
+    return engine.solve(family.parse(payload["condition"]), inputs=payload.get("inputs"))
 
 
 def sweep_task(payload: dict, progress: Progress) -> dict:
@@ -54,6 +55,15 @@ def sweep_task(payload: dict, progress: Progress) -> dict:
     if family.sweep is None:
         raise ValueError(f"no sweep for model {family.name!r}")
     return resolve(family.sweep)(payload["condition"], progress)
+
+
+def chain_task(payload: dict, progress: Progress) -> list[dict]:
+    """Conditions solved in order, each from its predecessor's solution (`Family.chain`), e.g. a basin's
+    continuation along the initial CoM X."""
+    family = registry.ensure(payload["model"], payload.get("family"))
+    if family.chain is None:
+        raise ValueError(f"no continuation for model {family.name!r}")
+    return resolve(family.chain)([family.parse(c) for c in payload["conditions"]], progress)
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,7 @@ class Kind:
 KINDS: dict[str, Kind] = {
     "solve": Kind("bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result])),
     "sweep": Kind("bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep),
+    "chain": Kind("bsb_explorer.jobs:chain_task", 3600.0, 1, Store.put_results),
 }
 
 
@@ -286,6 +297,43 @@ def make_executor(workers: int | None = None, dask_scheduler: str | None = None)
     return None if workers == 0 else LocalExecutor(workers)
 
 
+def run_tasks(executor: Executor, tasks: list[tuple[str, dict]], on_done: Callable[[int, Any], None] | None = None,
+              timeout_s: float = 3600.0) -> list[Any]:
+    """Run (target, payload) tasks on the executor's slots without job rows, for a caller that keeps
+    the results itself (Table I, a sweep into a file); `on_done(i, result)` as each ends. Raises the
+    first task's JobFailed once all have ended."""
+    results: list[Any] = [None] * len(tasks)
+    failures: list[JobFailed] = []
+    pending = queue.SimpleQueue()
+    for item in enumerate(tasks):
+        pending.put(item)
+    lock = threading.Lock()
+
+    def slot() -> None:
+        while True:
+            try:
+                i, (target, payload) = pending.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                results[i] = executor.run(target, payload, timeout_s, lambda done, total: None, lambda worker: None)
+            except JobFailed as e:
+                failures.append(e)
+                continue
+            if on_done is not None:
+                with lock:
+                    on_done(i, results[i])
+
+    threads = [threading.Thread(target=slot, daemon=True) for _ in range(min(executor.slots, len(tasks)))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    if failures:
+        raise failures[0]
+    return results
+
+
 # -- the queue ----------------------------------------------------------------------------------------
 
 
@@ -326,10 +374,21 @@ class JobQueue:
         return job, created
 
     def submit_solve(self, condition: Any, **options: Any) -> tuple[dict, bool]:
-        """Queue one solve of a validated condition."""
-        payload = {"model": condition.model, "family": registry.get(condition.model).module,
-                   "condition": condition.key()}
+        """Queue one solve of a validated condition, with what its family reads from the store for it
+        (`Family.inputs`: the lifting tasks' basin), since a worker has no store."""
+        family = registry.get(condition.model)
+        payload = {"model": condition.model, "family": family.module, "condition": condition.key()}
+        if family.inputs is not None:
+            payload["inputs"] = resolve(family.inputs)(self.store, condition)
         return self.submit("solve", self.store.result_key(condition), payload, condition.model, **options)
+
+    def submit_chain(self, conditions: list[Any], **options: Any) -> tuple[dict, bool]:
+        """Queue conditions of one family solved in order by continuation (`chain_task`)."""
+        model = conditions[0].model
+        keys = [c.key() for c in conditions]
+        key = stable_hash({"chain": keys, "settings": self.store.settings(model)[0]})
+        payload = {"model": model, "family": registry.get(model).module, "conditions": keys}
+        return self.submit("chain", key, payload, model, **options)
 
     def submit_sweep(self, model: str, fixed: dict, **options: Any) -> tuple[dict, bool]:
         """Queue a sweep over the object mass of the condition `fixed` (all but the mass)."""

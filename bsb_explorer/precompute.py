@@ -1,8 +1,9 @@
 """The shipped database: every sweep of a suite's grid, solved through the job queue and written with
 a manifest.
 
-A suite is a registered family's precomputed grid of fixed parameters (`Family.suite`), its single
-conditions (`Family.points`) and any step of its own (`Family.after_suite`); each grid point is one sweep job over the
+A suite is a registered family's precomputed grid of fixed parameters (`Family.suite`), the
+continuations it needs (`Family.chains`, e.g. the basins) and its single conditions (`Family.points`),
+all solved as jobs of the durable queue; each grid point is one sweep job over the
 object mass (0.05 kg steps up to the largest feasible mass, refined below the step). The build is
 resumable: a sweep whose curve is stored is skipped, and sweeps an interrupted build left queued or
 running are picked up again, since the queue is the same durable one the server uses.
@@ -96,18 +97,20 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
         if done > bar.n:
             bar.update(done - bar.n)  # update(), not refresh(): it honours tqdm's redraw interval
 
-    queue.start(make_executor(workers, dask_scheduler) if ids else None)
+    chains = _missing_chains(store, families)
+    points = _missing_points(store, families)
+    queue.start(make_executor(workers, dask_scheduler) if ids or chains or points else None)
     try:
-        jobs = queue.wait(ids, progress=report)
+        # first the sweeps and the continuations (the basins), then the single points that read them
+        first = ids + [queue.submit_chain(chain)[0]["id"] for chain in chains]
+        jobs = queue.wait(first, progress=lambda rows: report([j for j in rows if j["kind"] == "sweep"]))
+        jobs += queue.wait([queue.submit_solve(c)[0]["id"] for c in points])
     finally:
         queue.stop()
         if bar is not None:
             bar.close()
-    for family in families:
-        if family.after_suite is not None:
-            resolve(family.after_suite)(db, workers, progress)
-        _solve_points(store, family)
-    failed = [{"condition": j["payload"]["condition"], "error": j["error"]} for j in jobs if j["state"] != "done"]
+    failed = [{"condition": j["payload"].get("condition", j["payload"].get("conditions")), "error": j["error"]}
+              for j in jobs if j["state"] != "done"]
     models = [f.name for f in families if f.suite or f.points]
     manifest = _manifest(store, chosen, [f for f in families if f.points], models, len(grid), failed,
                          time.time() - started)
@@ -119,16 +122,23 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     return manifest
 
 
-def _solve_points(store: Store, family: Family) -> None:
-    """The family's single precomputed conditions not stored yet, solved here: the lifting tasks (paper
-    Sec. 8) each need their basin's BSB points, minutes of OP3 solves the first time, longer than a
-    queued job may run."""
-    from . import engine
+def _missing_chains(store: Store, families: list[Family]) -> list[list]:
+    """The families' precomputed continuations (`Family.chains`) with a point not stored yet, once each."""
+    out, seen = [], set()
+    for family in families:
+        for keys in resolve(family.chains)() if family.chains else ():
+            chain = [registry.parse_condition(k["model"], k) for k in keys]
+            key = tuple(tuple(sorted(c.key().items())) for c in chain)
+            if key not in seen and any(store.get_result(c) is None for c in chain):
+                seen.add(key)
+                out.append(chain)
+    return out
 
-    for fields in family.points:
-        condition = family.parse(fields)
-        if store.get_result(condition) is None:
-            store.put_results([engine.solve(condition)])
+
+def _missing_points(store: Store, families: list[Family]) -> list:
+    """The families' single precomputed conditions (`Family.points`) not stored yet."""
+    conditions = [family.parse(fields) for family in families for fields in family.points]
+    return [c for c in conditions if store.get_result(c) is None]
 
 
 def _manifest(store: Store, suites: list[Suite], pointed: list[Family], models: list[str], sweeps: int,

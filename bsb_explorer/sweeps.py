@@ -11,9 +11,8 @@ transition mass and the largest feasible mass (bisection) below the grid, all wi
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
 
 import numpy as np
 
@@ -170,38 +169,46 @@ def _onset_limits(problem: ReducedBSB, sol: RawSolution) -> tuple[bool, bool]:
     return active["torque_t0"], active["cop"]
 
 
-def _table1_row(args: tuple) -> dict:
-    torque_scale, bos_scale, direction, mass_step, disc = args
-    sweep = sweep_reduced(torque_scale, bos_scale, direction, mass_step, disc=disc)
+def table1_task(payload: dict, progress: Progress) -> dict:
+    """One Table I row (a job target of the queue's executor): the sweep's summary and its solve times."""
+    disc = Discretisation(**payload["disc"])
+    sweep = sweep_reduced(payload["torque_scale"], payload["bos_scale"], payload["direction"], payload["mass_step"],
+                          disc=disc)
     times = sweep["solve_times_s"]
-    return {"torque_scale": torque_scale, "bos_scale": bos_scale, **sweep["summary"], "solves": len(times),
-            "solve_times_s": times}
+    return {"torque_scale": payload["torque_scale"], "bos_scale": payload["bos_scale"], **sweep["summary"],
+            "solves": len(times), "solve_times_s": times}
 
 
 def table1(
     workers: int = 1,
     direction: str = "forward",
-    mass_step: float = 0.05,
+    mass_step: float = MASS_STEP,
     disc: Discretisation = Discretisation(),
     progress: Progress | None = None,
 ) -> list[dict]:
-    """The summaries of the paper's eight Table I conditions, in the paper's order."""
-    jobs = [(t, b, direction, mass_step, disc) for t, b in TABLE1]
+    """The summaries of the paper's eight Table I conditions, in the paper's order, solved on the job
+    queue's local executor (`workers` fresh processes)."""
+    from .jobs import LocalExecutor, run_tasks
+
+    tasks = [("bsb_explorer.sweeps:table1_task", {"torque_scale": t, "bos_scale": b, "direction": direction,
+                                                  "mass_step": mass_step, "disc": asdict(disc)})
+             for t, b in TABLE1]
     report = progress or (lambda done, total: None)
-    rows = []
-    if workers <= 1:
-        for job in jobs:
-            rows.append(_table1_row(job))
-            report(len(rows), len(jobs))
-        return rows
-    # Longest first: a condition's cost grows with its mass range, which scales with the torque limit,
-    # and starting the two 2 tau_ref sweeps first halves the wall time on two processes (measured).
-    order = sorted(range(len(jobs)), key=lambda i: -jobs[i][0])
-    by_index = {}
-    # Fresh interpreters: a worker forked from a process that has already solved inherits its BLAS
-    # thread state and ran 4x slower per NLP (measured).
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("forkserver")) as pool:
-        for i, row in zip(order, pool.map(_table1_row, [jobs[i] for i in order])):
-            by_index[i] = row
-            report(len(by_index), len(jobs))
-    return [by_index[i] for i in range(len(jobs))]
+    # Longest first on several processes: a condition's cost grows with its mass range, which scales with
+    # the torque limit, and starting the two 2 tau_ref sweeps first halves the wall time on two processes
+    # (measured). On one, the paper's order: the reduced solver carries state from one solve to the
+    # next, so the order of solves in a process moves results at the solver's tolerance.
+    order = sorted(range(len(tasks)), key=lambda i: -TABLE1[i][0]) if workers > 1 else list(range(len(tasks)))
+    finished = []
+
+    def done(i: int, row: dict) -> None:
+        finished.append(i)
+        report(len(finished), len(tasks))
+
+    executor = LocalExecutor(max(1, workers))
+    try:
+        rows = run_tasks(executor, [tasks[i] for i in order], done)
+    finally:
+        executor.close()
+    by_index = dict(zip(order, rows))
+    return [by_index[i] for i in range(len(tasks))]

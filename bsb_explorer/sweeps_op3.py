@@ -9,18 +9,13 @@ sweep resumes where it stopped. Progress is a tqdm bar on stderr.
 
 from __future__ import annotations
 
-import json
-import multiprocessing
 import sys
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from bsb_explorer import paths
 from bsb_explorer.conditions import LiftingCondition, Op3Condition, stable_hash, stamp
 from bsb_explorer.problems.lifting import basin_mass, solve_task
 from bsb_explorer.problems.lifting_settings import STAND_HIP_HEIGHT
@@ -58,29 +53,31 @@ def solve_chain(chain: Sequence[Op3Condition], progress: Callable[[int, int], No
 
 def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], None] | None = None,
         skip: Iterable[str] = (), workers: int = 2, progress: bool = True) -> list[dict]:
-    """Solve every chain (in `workers` processes; 1 runs in this process) and return the results."""
+    """Solve every chain on the job queue's local executor (`workers` fresh processes, one chain each
+    at a time) and return the results; each chain's go to `on_result` as it ends."""
+    from .jobs import LocalExecutor, run_tasks
+
     done = set(skip)
     todo = [[c for c in chain if condition_key(c) not in done] for chain in chains]
     todo = [chain for chain in todo if chain]
     bar = tqdm(total=sum(map(len, todo)), file=sys.stderr, disable=not progress, unit="NLP")
     results: list[dict] = []
 
-    def collect(batch):
+    def collect(i: int, batch: list[dict]) -> None:
         for result in batch:
             results.append(result)
             if on_result is not None:
                 on_result(result)
         bar.update(len(batch))
 
-    if workers <= 1:
-        for chain in todo:
-            collect(solve_chain(chain))
-    else:
-        # Fresh interpreters (forkserver), not forks of this process: a fork of a process that has
-        # solved runs its NLPs markedly slower (see docs/BENCHMARKS.md).
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver")) as pool:
-            for future in as_completed([pool.submit(solve_chain, chain) for chain in todo]):
-                collect(future.result())
+    tasks = [("bsb_explorer.jobs:chain_task", {"model": "op3", "conditions": [c.key() for c in chain]})
+             for chain in todo]
+    if tasks:
+        executor = LocalExecutor(max(1, min(workers, len(tasks))))
+        try:
+            run_tasks(executor, tasks, collect)
+        finally:
+            executor.close()
     bar.close()
     return results
 
@@ -191,13 +188,6 @@ def stored_sweep(kind: str, value: float, direction: str = "forward", masses: st
     return sweep_basin(value, masses, on_result=on_result, skip=skip, workers=workers, progress=progress)
 
 
-def precompute_basins(db: str, workers: int | None, progress: bool) -> None:
-    """The op3 family's step of the precompute build: the Fig. 9 basins of `BASIN_MASSES` into `db`
-    (resumable: stored points are skipped)."""
-    for mass in BASIN_MASSES:
-        stored_sweep("basin", mass, db=db, workers=workers or 2, progress=progress)
-
-
 def _store_one(store, result: dict) -> None:
     store.put_results([result])
 
@@ -221,39 +211,55 @@ def chain_sweep(fixed: dict, progress: Callable[[int, int], None] | None = None)
     return {"condition": {"model": "op3", **fields}, "points": points, "summary": chain_summary(points)}
 
 
-def basin_points(mass: float, com_x: Sequence[float] = BASIN_COM_X,
-                 hip_height: float = STAND_HIP_HEIGHT, cache_dir: Path | None = None) -> dict:
-    """Forward and backward BSB velocities (None where infeasible) of the OP3 at `com_x`, cached.
+def basin_suite() -> list[list[dict]]:
+    """The Fig. 9 continuations of the precomputed database: both directions for each of BASIN_MASSES
+    (the lifting tasks' thresholds are read from them)."""
+    return [[c.key() for c in chain] for mass in BASIN_MASSES for chain in basin_chains(mass)]
 
-    Each direction is one continuation along CoM X (`sweeps_op3.solve_chain`: warm start from the
-    neighbour, a cold start where that fails). The cache file is named by the inputs and the OP3 solver settings, so a
-    change of either recomputes it. Returns {"mass", "hip_height", "com_x", "forward", "backward",
-    "status": {direction: [...]}, "solve_time_s"}.
-    """
-    inputs = {"mass": round(float(mass), 9), "hip_height": round(float(hip_height), 9),
-              "com_x": [round(float(x), 9) for x in com_x], "op3": settings(),
-              "chains": BASIN_CHAIN_START}
-    path = Path(cache_dir or paths.data_dir() / "cache") / f"basin-{stable_hash(inputs)}.json"
-    if path.exists():
-        return json.loads(path.read_text())
-    out = {"mass": inputs["mass"], "hip_height": inputs["hip_height"], "com_x": inputs["com_x"],
-           "status": {}, "solve_time_s": 0.0}
-    for chain in basin_chains(mass, hip_height=hip_height, com_xs=com_x):  # forward, then backward
-        # A chain runs from the side with room towards the edge: back to the order of com_x here.
-        by_x = {round(r["condition"]["com_x"], 9): r for r in solve_chain(chain)}
-        results = [by_x[x] for x in inputs["com_x"]]
-        direction = chain[0].direction
-        out[direction] = [r["velocity"] if r["success"] else None for r in results]
-        out["status"][direction] = [r["status"] for r in results]
-        out["solve_time_s"] += sum(r["solve_time_s"] for r in results)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_suffix(".partial")
-    partial.write_text(json.dumps(out))
-    partial.replace(path)  # atomic: a concurrent reader never sees half a file
+
+def _basin(mass: float, hip_height: float, com_x: Sequence[float], results: dict[str, list[dict]]) -> dict:
+    """The basin's BSB points as the lifting tasks read them, from each direction's results in
+    `com_x` order: {"mass", "hip_height", "com_x", "forward", "backward", "status", "solve_time_s"}."""
+    out = {"mass": round(float(mass), 9), "hip_height": round(float(hip_height), 9),
+           "com_x": [round(float(x), 9) for x in com_x], "status": {}, "solve_time_s": 0.0}
+    for direction in ("forward", "backward"):
+        out[direction] = [r["velocity"] if r["success"] else None for r in results[direction]]
+        out["status"][direction] = [r["status"] for r in results[direction]]
+        out["solve_time_s"] += sum(r["solve_time_s"] for r in results[direction])
     return out
 
 
-def solve_lifting(condition: LiftingCondition) -> dict:
-    """The lifting family's solve: one task (paper Sec. 8) against the basin of its BSB points."""
-    points = basin_points(basin_mass(condition.task, condition.mass))
+def solve_basin(mass: float, com_x: Sequence[float] = BASIN_COM_X, hip_height: float = STAND_HIP_HEIGHT) -> dict:
+    """Forward and backward BSB velocities (None where infeasible) of the OP3 at `com_x`, each direction
+    one continuation along CoM X (`solve_chain`: warm start from the neighbour, cold where that fails)."""
+    results = {}
+    for chain in basin_chains(mass, hip_height=hip_height, com_xs=com_x):
+        # A chain runs from the side with room towards the edge: back to the order of com_x here.
+        by_x = {round(r["condition"]["com_x"], 9): r for r in solve_chain(chain)}
+        results[chain[0].direction] = [by_x[round(float(x), 9)] for x in com_x]
+    return _basin(mass, hip_height, com_x, results)
+
+
+def stored_basin(store, mass: float, com_x: Sequence[float] = BASIN_COM_X,
+                 hip_height: float = STAND_HIP_HEIGHT) -> dict | None:
+    """The same points read from `store` (as `basin_suite` stores them), None unless all are there."""
+    results = {}
+    for chain in basin_chains(mass, hip_height=hip_height, com_xs=com_x):
+        stored = {round(c.com_x, 9): store.get_result(c) for c in chain}
+        if None in stored.values():
+            return None
+        results[chain[0].direction] = [stored[round(float(x), 9)] for x in com_x]
+    return _basin(mass, hip_height, com_x, results)
+
+
+def lifting_inputs(store, condition: LiftingCondition) -> dict:
+    """What a lifting solve reads from the store: its basin's points, when they are all stored."""
+    points = stored_basin(store, basin_mass(condition.task, condition.mass))
+    return {} if points is None else {"points": points}
+
+
+def solve_lifting(condition: LiftingCondition, points: dict | None = None) -> dict:
+    """The lifting family's solve: one task (paper Sec. 8) against the basin of `points`, the stored BSB
+    points (`lifting_inputs`), solved here where none are given."""
+    points = points or solve_basin(basin_mass(condition.task, condition.mass))
     return solve_task(condition.task, condition.mass, condition.constraint, points)

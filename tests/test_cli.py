@@ -45,19 +45,15 @@ def test_sweep_json(capsys):
     ],
 )
 def test_bad_input_exits_nonzero_with_one_line_naming_the_argument(args, names, capsys):
-    with pytest.raises(SystemExit) if args[1] == "spaceship" else _no_raise():
+    if args[1] == "spaceship":  # argparse itself rejects an unknown choice, by exiting
+        with pytest.raises(SystemExit) as exited:
+            main(args)
+        code = exited.value.code
+    else:
         code = main(args)
-        assert code != 0
+    assert code != 0
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and names in err
-
-
-class _no_raise:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
 
 
 def test_every_command_is_documented_in_the_readme():

@@ -1,6 +1,7 @@
 """A problem family registered from outside the package (tests/pendulum_family.py) is solved through the
 engine and through the job queue's worker processes, and stored and read back like the built-in ones."""
 
+import dataclasses
 import importlib
 
 import pytest
@@ -8,6 +9,7 @@ import pytest
 from bsb_explorer import engine, registry
 from bsb_explorer.conditions import stable_hash
 from bsb_explorer.jobs import JobQueue, LocalExecutor
+from bsb_explorer.precompute import precompute
 from bsb_explorer.store import Store
 
 
@@ -60,4 +62,17 @@ def test_an_unregistered_family_is_unknown_everywhere(pendulum, tmp_path):
         engine.solve(push)
     store = Store(tmp_path / "none.sqlite")
     assert not store.available("pendulum")
+    store.close()
+
+
+def test_precompute_builds_a_registered_familys_suite_through_the_queue(pendulum, tmp_path):
+    family = registry.register(dataclasses.replace(pendulum.FAMILY, points=(
+        {"com_height": 0.3, "half_sole": 0.05}, {"com_height": 0.5, "half_sole": 0.05})))
+    manifest = precompute(tmp_path / "built.sqlite", suite=family.name, workers=1, progress=False)
+    assert manifest["counts"]["results"] == {"pendulum": 2} and manifest["failed"] == []
+    assert manifest["pendulum"] == list(family.points)
+    store = Store(tmp_path / "built.sqlite", readonly=True)
+    assert store.jobs() == []  # shipped without its queue
+    tall = store.get_result(family.parse({"com_height": 0.5, "half_sole": 0.05}))
+    assert tall["velocity"] == pytest.approx(pendulum.capture_bound(family.parse(tall["condition"])), rel=1e-6)
     store.close()

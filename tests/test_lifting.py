@@ -14,10 +14,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from bsb_explorer import sweeps_op3
+from bsb_explorer import paths, sweeps_op3
+from bsb_explorer.conditions import LiftingCondition
 from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import lifting
+from bsb_explorer.store import Store
 
 BASIN_COM_X = (0.0, 0.025, 0.05)
 MASS = 0.6
@@ -29,13 +31,16 @@ meets constraints to 1e-7 in their scaled units, not exactly."""
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("basins")
+def cache():
+    """The basins solved so far, by object mass (the hold and its baseline share one)."""
+    return {}
 
 
 def solve(task, constraint, cache):
-    points = sweeps_op3.basin_points(lifting.basin_mass(task, MASS), BASIN_COM_X, cache_dir=cache)
-    return lifting.solve_task(task, MASS, constraint, points)
+    mass = lifting.basin_mass(task, MASS)
+    if mass not in cache:
+        cache[mass] = sweeps_op3.solve_basin(mass, BASIN_COM_X)
+    return lifting.solve_task(task, MASS, constraint, cache[mass])
 
 
 @pytest.fixture(scope="module")
@@ -195,3 +200,17 @@ def test_release_drops_the_object_at_t1_and_returns_to_its_squat(cache):
     assert standing["com"] == "robot" and standing["inside_bsb"]
     assert standing["com_x"] == pytest.approx(tr["robot_com"][t1[0]][0])
     assert tr["q"][-1] == pytest.approx(tr["q"][0], abs=1e-9)  # eq. 23
+
+
+def test_the_shipped_lifting_results_were_judged_against_the_stored_basins():
+    """The basins a lifting solve reads from the store are the ones the shipped results were solved
+    against (to the 4 significant digits a stored blob keeps)."""
+    store = Store(paths.shipped_db(), readonly=True)
+    for task in ("hold", "release"):
+        stored = store.get_result(LiftingCondition(task=task))
+        basin = sweeps_op3.stored_basin(store, stored["basin"]["mass"])
+        shipped = stored["basin"]["points"]
+        assert basin["com_x"] == shipped["com_x"] and basin["status"] == shipped["status"]
+        for direction in ("forward", "backward"):
+            assert basin[direction] == pytest.approx(shipped[direction], rel=1e-3)
+    store.close()

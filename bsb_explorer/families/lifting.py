@@ -14,5 +14,7 @@ FAMILY = Family(
     module="bsb_explorer.registry",
     points=tuple(LiftingCondition(task=t, constraint=c).key()
                  for t, c in (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb"))),
+    chains="bsb_explorer.sweeps_op3:basin_suite",
+    inputs="bsb_explorer.sweeps_op3:lifting_inputs",
     routes="bsb_explorer.api.routes_lifting",
 )

@@ -17,7 +17,8 @@ FAMILY = Family(
     suite={"hip_height": [round(h, 9) for h in op3_settings.HIP_HEIGHTS],
            "step_length": [round(sl, 9) for sl in op3_settings.STEP_LENGTHS],
            "direction": ["forward"], "masses": ["paper"]},
-    after_suite="bsb_explorer.sweeps_op3:precompute_basins",
+    chain="bsb_explorer.sweeps_op3:solve_chain",
+    chains="bsb_explorer.sweeps_op3:basin_suite",
     routes="bsb_explorer.api.routes_op3",
     cli_solve=True,
 )

@@ -27,7 +27,7 @@ paragraph). Its CoM Y comes out at 0.250 m (0.6 kg).
 
 The BSB threshold is the linearised basin (`analysis.basin`) of BSB points (forward and backward)
 along the CoM X range of the paper's Fig. 9 at hip height 0.19 m, which the caller solves or reads
-(`sweeps_op3.basin_points`) and passes in.
+(`sweeps_op3.stored_basin` or `solve_basin`) and passes in.
 """
 
 from __future__ import annotations
@@ -78,8 +78,8 @@ def basin_mass(task: Task, mass: float) -> float:
 
 
 def basin_half_planes(points: dict) -> HalfPlanes | None:
-    """The linearised (inner) basin of BSB points {"com_x", "forward", "backward"} (`sweeps_op3.basin_points`),
-    None if fewer than two CoM X have both bounds."""
+    """The linearised (inner) basin of BSB points {"com_x", "forward", "backward"} (`sweeps_op3.stored_basin`
+    or `solve_basin`), None if fewer than two CoM X have both bounds."""
     def arr(v):
         return np.array([np.nan if x is None else x for x in v], dtype=float)
 
@@ -325,7 +325,7 @@ def solve_task(task: Task, mass: float, constraint: Constraint, points: dict,
     """Solve one lifting task (paper Sec. 6.2, 8); never raises for an infeasible task.
 
     `points`: the forward and backward BSB points at hip height 0.19 m of the object mass
-    `basin_mass(task, mass)` (`sweeps_op3.basin_points`), whose linearisation is the threshold at T1.
+    `basin_mass(task, mass)` (`sweeps_op3.stored_basin` or `solve_basin`), whose linearisation is the threshold at T1.
     `probe_velocity`: instead of the threshold, pin the CoM X velocity at T1 (of the CoM the basin
     judges) to this value, to test the basin's prediction that stabilisation fails beyond it.
     """
