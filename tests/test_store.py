@@ -4,25 +4,10 @@ import sqlite3
 
 import numpy as np
 import pytest
+from conftest import CURVE
 
-from bsb_explorer import engine
 from bsb_explorer.conditions import ReducedCondition
 from bsb_explorer.store import SCHEMA_VERSION, QueueFull, Store, blob_digits, condition_columns
-
-CURVE = {"model": "reduced", "torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
-
-
-@pytest.fixture(scope="module")
-def solved() -> list[dict]:
-    """Three real solves along one curve (milliseconds each once the NLP is built)."""
-    return [engine.solve(ReducedCondition(mass=m)) for m in (0.0, 0.5, 1.0)]
-
-
-@pytest.fixture
-def store(tmp_path) -> Store:
-    s = Store(tmp_path / "bsb.sqlite")
-    yield s
-    s.close()
 
 
 def test_new_file_is_wal_with_current_schema_and_a_column_per_parameter(store):
@@ -32,17 +17,17 @@ def test_new_file_is_wal_with_current_schema_and_a_column_per_parameter(store):
     assert {"torque_scale", "hip_height", "step_length", "task", "constraint"} <= set(condition_columns())
 
 
-def test_reopening_keeps_data_and_a_newer_schema_is_refused(tmp_path, solved):
+def test_reopening_keeps_data_and_a_newer_schema_is_refused(tmp_path, curve_solves):
     path = tmp_path / "bsb.sqlite"
-    Store(path).put_results(solved)
+    Store(path).put_results(curve_solves)
     assert Store(path).counts()["results"] == {"reduced": 3}
     sqlite3.connect(path).execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
     with pytest.raises(RuntimeError, match="newer"):
         Store(path)
 
 
-def test_result_round_trip_keeps_outcome_exactly_and_trajectory_to_storage_precision(store, solved):
-    original = solved[1]
+def test_result_round_trip_keeps_outcome_exactly_and_trajectory_to_storage_precision(store, curve_solves):
+    original = curve_solves[1]
     store.put_results([original])
     back = store.get_result(ReducedCondition(mass=0.5))
     assert set(back) == set(original)
@@ -54,30 +39,30 @@ def test_result_round_trip_keeps_outcome_exactly_and_trajectory_to_storage_preci
     assert back["trajectory"]["joint_names"] == original["trajectory"]["joint_names"]
 
 
-def test_results_of_other_settings_are_refused_and_never_read(store, solved):
-    stale = {**solved[0], "settings_hash": "0000000000000000"}
+def test_results_of_other_settings_are_refused_and_never_read(store, curve_solves):
+    stale = {**curve_solves[0], "settings_hash": "0000000000000000"}
     with pytest.raises(ValueError, match="settings"):
         store.put_results([stale])
     assert store.counts()["results"] == {}
-    store.put_results(solved)
+    store.put_results(curve_solves)
     store._settings["reduced"] = ({"other": True}, "ffffffffffffffff")  # as if the solver changed
     assert store.get_result(ReducedCondition(mass=0.5)) is None
     assert store.curve("reduced", CURVE) is None
 
 
-def test_curve_points_sorted_by_mass_and_stored_only_once_swept(store, solved):
-    store.put_results(solved[::-1])
+def test_curve_points_sorted_by_mass_and_stored_only_once_swept(store, curve_solves):
+    store.put_results(curve_solves[::-1])
     curve = store.curve("reduced", CURVE)
     assert [p["mass"] for p in curve["points"]] == [0.0, 0.5, 1.0]
     assert curve["stored"] is False and curve["summary"] is None
     summary = {"critical_mass": 0.5, "transition_mass": 0.2}
-    store.put_sweep({"condition": CURVE, "points": solved, "summary": summary})
+    store.put_sweep({"condition": CURVE, "points": curve_solves, "summary": summary})
     assert store.curve("reduced", CURVE)["stored"] is True
     assert store.summary() == [{**CURVE, **summary}]
 
 
-def test_float_noise_in_a_condition_finds_the_same_row(store, solved):
-    store.put_results(solved)
+def test_float_noise_in_a_condition_finds_the_same_row(store, curve_solves):
+    store.put_results(curve_solves)
     assert store.get_result(ReducedCondition(torque_scale=0.1 + 0.9, mass=0.1 * 5)) is not None
     assert len(store.curve("reduced", {**CURVE, "torque_scale": 0.3 + 0.7})["points"]) == 3
 
@@ -115,9 +100,9 @@ def test_cancel_only_queued_jobs(store):
     assert store.cancel_job(999) == (None, False)
 
 
-def test_shipping_and_merging_into_a_user_copy(tmp_path, solved):
+def test_shipping_and_merging_into_a_user_copy(tmp_path, curve_solves):
     shipped = Store(tmp_path / "shipped.sqlite")
-    shipped.put_results(solved)
+    shipped.put_results(curve_solves)
     shipped.submit_job("solve", "k", {})
     superseded = next(shipped.db["results"].rows) | {"key": "old", "settings_hash": "superseded"}
     shipped.db["results"].insert(superseded)
@@ -131,16 +116,16 @@ def test_shipping_and_merging_into_a_user_copy(tmp_path, solved):
     readonly = Store(tmp_path / "shipped.sqlite", readonly=True)
     assert readonly.get_result(ReducedCondition(mass=1.0)) is not None
     user = Store(tmp_path / "user.sqlite")
-    user.put_results(solved[:1])
+    user.put_results(curve_solves[:1])
     assert user.merge_from(tmp_path / "shipped.sqlite") == 2
     assert user.counts()["results"] == {"reduced": 3}
     assert user.integrity() == "ok"
 
 
-def test_export_rows_flatten_active_flags_and_momentum(store, solved):
-    store.put_results(solved)
+def test_export_rows_flatten_active_flags_and_momentum(store, curve_solves):
+    store.put_results(curve_solves)
     rows = store.export_rows("reduced", {"mass": 0.5})
     assert len(rows) == 1
-    assert rows[0]["active.cop"] == solved[1]["active"]["cop"]
-    assert rows[0]["momentum_rates.Hdot"] == solved[1]["momentum_rates"]["Hdot"]
+    assert rows[0]["active.cop"] == curve_solves[1]["active"]["cop"]
+    assert rows[0]["momentum_rates.Hdot"] == curve_solves[1]["momentum_rates"]["Hdot"]
     assert "trajectory" not in rows[0]
