@@ -5,7 +5,9 @@ and the viser viewer running. One server and one page serve the whole file to ke
 import io
 import os
 import time
+from urllib.parse import urlsplit
 
+import httpx
 import pytest
 
 from bsb_explorer import livepage
@@ -184,3 +186,29 @@ def test_an_unstored_condition_is_queued_and_drawn_when_solved(page):
 
 def test_no_console_errors(opened):
     assert opened[1] == []
+
+
+def test_api_docs_list_every_operation_with_no_request_leaving_the_machine(live, browser):
+    # Every request the docs page makes goes through `local`; one elsewhere is recorded and refused,
+    # as it would fail on a network without internet.
+    context = browser.new_context()
+    elsewhere: list[str] = []
+
+    def local(route) -> None:
+        if urlsplit(route.request.url).hostname in ("127.0.0.1", "localhost"):
+            route.continue_()
+        else:
+            elsewhere.append(route.request.url)
+            route.abort()
+
+    context.route("**/*", local)
+    try:
+        docs = context.new_page()
+        docs.goto(live.url + "/docs")
+        docs.wait_for_selector(".opblock", timeout=30_000)
+        shown = docs.locator(".opblock").count()
+    finally:
+        context.close()
+    spec = httpx.get(live.url + "/openapi.json").json()
+    assert shown == sum(len(methods) for methods in spec["paths"].values()) > 10
+    assert elsewhere == []

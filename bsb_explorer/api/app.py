@@ -1,4 +1,4 @@
-"""The FastAPI application: routers, the job queue's lifetime, the page and plotly.js.
+"""The FastAPI application: routers, the job queue's lifetime, the page, plotly.js and the API docs.
 
 `create_app` builds everything around one database file; the queue's executor starts with the app
 (lifespan) and stops with it, its running jobs going back to the queue.
@@ -23,6 +23,7 @@ from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, Response
 from fastapi.staticfiles import StaticFiles
+from fastapi_offline import FastAPIOffline
 
 from .. import paths, registry
 from ..jobs import JobQueue, make_executor
@@ -105,10 +106,12 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
             queue.stop()
             store.close()
 
-    app = FastAPI(title="bsb-explorer", version="0.1.0", lifespan=lifespan, default_response_class=OrjsonResponse,
-                  **NO_TELEMETRY,
-                  description="Balanced state boundaries of a humanoid holding an object: stored results and a "
-                              "solve queue. See docs/API.md.")
+    # /docs (Swagger UI) loads its JavaScript and CSS from the fastapi-offline package rather than a
+    # CDN, so it works on a network without internet. No /redoc: its page fetches a logo from a CDN.
+    app = FastAPIOffline(title="bsb-explorer", version="0.1.0", redoc_url=None, lifespan=lifespan,
+                         default_response_class=OrjsonResponse, **NO_TELEMETRY,
+                         description="Balanced state boundaries of a humanoid holding an object: stored results "
+                                     "and a solve queue. See docs/API.md.")
     app.state.store = store
     app.state.cache = ResponseCache(store)
     app.state.queue = queue
