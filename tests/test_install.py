@@ -115,7 +115,7 @@ def test_the_wheel_installs_into_a_new_venv_and_serves_page_plotly_curve_and_doc
     try:
         health = wait_healthy(proc, url, log)
         assert health["status"] == "ok" and health["results"] > 0, health
-        assert Path(health["db"]).is_relative_to(tmp_path / "data"), health  # the user copy, made at start
+        assert (tmp_path / "data" / health["db"]).is_file(), health  # the user copy, made at start
 
         with httpx.Client(base_url=url, timeout=30) as client:
             page = client.get("/")
