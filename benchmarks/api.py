@@ -3,11 +3,13 @@
 1. Stored-curve queries: a real uvicorn server on 127.0.0.1 over a copy of the database, `--clients`
    concurrent keep-alive connections (a minimal HTTP/1.1 client, so the load generator costs little
    of the CPU it shares with the server), `--requests` GETs of /api/bsb/curve over every stored
-   condition; p50 / p99 latency and throughput, first with cold caches, then warm.
+   condition; p50 / p99 latency and throughput, first with cold caches, then warm. With
+   `--solving N` the server runs 2 workers and N reduced sweeps of unstored conditions are queued
+   before the warm pass, so the workers solve while it runs.
 2. Queue throughput: `--jobs` distinct reduced-model point solves through JobQueue with 1 and 2 local
    worker processes and a 2-worker Dask LocalCluster; jobs per second from submit to all done.
 
-    python benchmarks/api.py [--db precomputed/bsb.sqlite] [--clients 50] [--requests 20000] [--jobs 200]
+    python benchmarks/api.py [--db precomputed/bsb.sqlite] [--clients 50] [--requests 20000] [--jobs 200] [--solving 0]
 
 Loopback only: nothing here talks to another host.
 """
@@ -44,9 +46,9 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start_server(db: Path, port: int) -> subprocess.Popen:
+def _start_server(db: Path, port: int, workers: int = 0) -> subprocess.Popen:
     code = (f"from bsb_explorer.server import serve; serve(host={HOST!r}, port={port}, viewer_port=None, "
-            f"db={str(db)!r}, workers=0)")
+            f"db={str(db)!r}, workers={workers})")
     proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.DEVNULL)
     for _ in range(300):
         try:
@@ -102,7 +104,15 @@ def copy_db(db: Path, folder: Path) -> Path:
     return copy
 
 
-def bench_curves(db: Path, clients: int, requests: int) -> None:
+def _queue_sweeps(db: Path, n: int) -> list[int]:
+    """Queue `n` reduced sweeps the database lacks (torque scales past the shipped grid), straight into
+    the file as the CLI would (no client: the per-client limit leaves them every worker)."""
+    queue = JobQueue(Store(db))
+    return [queue.submit_sweep("reduced", {"torque_scale": round(2.02 + 0.04 * i, 2), "bos_scale": 1.0,
+                                           "direction": "forward"})[0]["id"] for i in range(n)]
+
+
+def bench_curves(db: Path, clients: int, requests: int, solving: int = 0) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         copy = copy_db(db, Path(tmp))
         fields = ("torque_scale", "bos_scale", "direction")
@@ -112,14 +122,24 @@ def bench_curves(db: Path, clients: int, requests: int) -> None:
         urls = ["/api/bsb/curve?" + urlencode(c) for c in curves]
         points = np.mean([len(Store(copy).curve("reduced", c)["points"]) for c in curves[:20]])
         port = _free_port()
-        proc = _start_server(copy, port)
+        proc = _start_server(copy, port, workers=2 if solving else 0)
         try:
-            print(f"curve queries: {len(curves)} stored curves (~{points:.0f} points each), {clients} clients")
+            print(f"curve queries: {len(curves)} stored curves (~{points:.0f} points each), {clients} clients; "
+                  f"load {os.getloadavg()[0]:.1f}")
             # The first pass serialises most curves for the first time; the second is served from the cache.
             for phase, count in (("first pass", max(len(urls), clients)), ("warm", requests)):
+                if phase == "warm" and solving:
+                    ids = _queue_sweeps(copy, solving)
+                    store = Store(copy)
+                    while not any(j["state"] == "running" for j in store.jobs(ids=ids)):
+                        time.sleep(0.1)
                 r = _load(port, urls, clients, count)
+                if phase == "warm" and solving:
+                    states = [j["state"] for j in store.jobs(ids=ids)]
+                    print(f"  while solving: {states.count('running')} running, {states.count('done')} done, "
+                          f"{states.count('queued')} queued of {solving} sweeps at the end")
                 print(f"  {phase}: {r['requests']} requests, {r['errors']} errors, p50 {r['p50_ms']:.1f} ms, "
-                      f"p99 {r['p99_ms']:.1f} ms, {r['req_per_s']:.0f} req/s")
+                      f"p99 {r['p99_ms']:.1f} ms, {r['req_per_s']:.0f} req/s; load {os.getloadavg()[0]:.1f}")
         finally:
             proc.terminate()
             proc.wait(30)
@@ -162,9 +182,10 @@ def main() -> None:
     parser.add_argument("--requests", type=int, default=20000)
     parser.add_argument("--jobs", type=int, default=200)
     parser.add_argument("--skip-queue", action="store_true")
+    parser.add_argument("--solving", type=int, default=0, help="reduced sweeps queued to run during the warm pass")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}")
-    bench_curves(args.db, args.clients, args.requests)
+    bench_curves(args.db, args.clients, args.requests, args.solving)
     if not args.skip_queue:
         bench_queue(args.jobs)
 

@@ -1,10 +1,13 @@
 """The solve queue: durable job rows in the store, run by an Executor.
 
 A job is a row of the store's `jobs` table (queued -> running -> done | failed, or cancelled while
-queued), deduplicated by the key of what it produces (the result's or the curve's storage key), so
-the same condition asked twice is one job. `JobQueue` runs one dispatcher thread per executor slot:
+queued or running: a running job's worker is then killed and replaced), deduplicated by the key of
+what it produces (the result's or the curve's storage key), so the same condition asked twice is one
+job. `JobQueue` runs one dispatcher thread per executor slot:
 each claims the next queued row, hands its task to the executor, writes the returned result into the
-store and marks the row. Only this process writes the database; workers only compute, so a remote
+store and marks the row. A client (the submitter's address) runs at most `slots - 1` jobs at a time
+when there are several slots, so one client's long jobs leave a worker to the others. Only this process
+writes the database; workers only compute, so a remote
 Dask worker needs no access to the file.
 
 Executors: `LocalExecutor` keeps one worker process per slot and talks to it over a pipe, so a worker
@@ -39,6 +42,8 @@ from .store import ACTIVE_STATES, Store
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int], None]
 ERROR_CHARS = 4000  # the tail of a traceback kept in a failed job's error
+WORKER_NICE = 10
+CANCEL_POLL_S = 0.1  # how soon a running job's worker is stopped after a cancel
 
 
 def solve_task(payload: dict, progress: Progress) -> dict:
@@ -74,11 +79,24 @@ class Kind:
     timeout_s: float  # default wall-time limit
     priority: int  # lower runs first: a user's point before a precompute sweep
     save: Callable[[Store, dict], Any] | None  # writes the return value; None stores nothing
+    limits: dict[str, float] | None = None  # wall-time limit by model, where it differs from timeout_s
+
+    def limit(self, model: str | None) -> float:
+        return (self.limits or {}).get(model, self.timeout_s)
 
 
+# Wall-time limits sized to what a job needs in a fresh worker (imports and NLP build included) on the
+# loaded 2-core machine, `benchmarks/limits.py` (docs/BENCHMARKS.md): a reduced point 2.9 s, an OP3
+# point 6.4 s, a reduced sweep 6.2 s at load 6; an OP3 chain sweep is ~18 warm OP3 NLPs; a lifting
+# solve, which first solves its basin's 28 OP3 NLPs when that mass's basin is not cached, 394 s at
+# load 13. About 10x (2x for lifting) the slowest, so a stuck solve is cut short where a slow one
+# still finishes; a failure is then remembered (one wasted run per condition, not one per request).
+SOLVE_LIMITS = {"reduced": 30.0, "op3": 120.0, "lifting": 900.0}
+SWEEP_LIMITS = {"reduced": 120.0, "op3": 600.0}
 KINDS: dict[str, Kind] = {
-    "solve": Kind("bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result])),
-    "sweep": Kind("bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep),
+    "solve": Kind("bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result]),
+                  SOLVE_LIMITS),
+    "sweep": Kind("bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep, SWEEP_LIMITS),
     "chain": Kind("bsb_explorer.jobs:chain_task", 3600.0, 1, Store.put_results),
 }
 
@@ -96,14 +114,19 @@ class JobFailed(Exception):
     """A job's own failure (its task raised, its worker died or it ran too long); the text is stored."""
 
 
+class JobCancelled(Exception):
+    """The job was cancelled while it ran; its worker was stopped."""
+
+
 class Executor(Protocol):
     """Runs task functions somewhere; `run` blocks its calling thread and is called from `slots` threads."""
 
     slots: int
 
     def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
-            started: Callable[[str], None]) -> dict:
-        """The task's return value; raises JobFailed. `started` gets a label of the worker it runs on."""
+            started: Callable[[str], None], cancelled: threading.Event | None = None) -> dict:
+        """The task's return value; raises JobFailed, or JobCancelled soon after `cancelled` is set.
+        `started` gets a label of the worker it runs on."""
         ...
 
     def close(self) -> None:
@@ -127,6 +150,8 @@ def _worker_main(conn: Connection, parent: int) -> None:
     """A worker process: run (target, payload) messages until the pipe closes."""
     _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the server, which then stops us
+    # Below the server in the CPU's queue: solves use what the answers to readers leave.
+    os.nice(WORKER_NICE)
     while True:
         try:
             message = conn.recv()
@@ -167,15 +192,21 @@ class _WorkerProcess:
         return code
 
     def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
-            started: Callable[[str], None]) -> dict:
+            started: Callable[[str], None], cancelled: threading.Event | None = None) -> dict:
         started(f"pid {self.process.pid}")
         deadline = time.monotonic() + timeout_s
         try:
             self.conn.send((target, payload))
             while True:
-                if not self.conn.poll(max(0.0, deadline - time.monotonic())):
-                    self._replace()
-                    raise JobFailed(f"exceeded the wall-time limit of {timeout_s:g} s; its worker was killed")
+                left = deadline - time.monotonic()
+                if not self.conn.poll(max(0.0, min(left, CANCEL_POLL_S))):
+                    if cancelled is not None and cancelled.is_set():
+                        self._replace()
+                        raise JobCancelled("cancelled; its worker was stopped")
+                    if left <= CANCEL_POLL_S:
+                        self._replace()
+                        raise JobFailed(f"exceeded the wall-time limit of {timeout_s:g} s; its worker was killed")
+                    continue
                 kind, *body = self.conn.recv()
                 if kind == "progress":
                     progress(*body)
@@ -183,7 +214,7 @@ class _WorkerProcess:
                     return body[0]
                 else:
                     raise JobFailed(body[0])  # the task raised; the worker itself is fine
-        except JobFailed:
+        except (JobFailed, JobCancelled):
             raise
         except (EOFError, OSError):
             self.process.join(5)
@@ -215,10 +246,10 @@ class LocalExecutor:
             self._idle.put(worker)
 
     def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
-            started: Callable[[str], None]) -> dict:
+            started: Callable[[str], None], cancelled: threading.Event | None = None) -> dict:
         worker = self._idle.get()
         try:
-            return worker.run(target, payload, timeout_s, progress, started)
+            return worker.run(target, payload, timeout_s, progress, started, cancelled)
         finally:
             self._idle.put(worker)
 
@@ -265,19 +296,28 @@ class DaskExecutor:
             report(done, total)
 
     def run(self, target: str, payload: dict, timeout_s: float, progress: Progress,
-            started: Callable[[str], None]) -> dict:
+            started: Callable[[str], None], cancelled: threading.Event | None = None) -> dict:
         from distributed import KilledWorker
 
         token = uuid.uuid4().hex
         self._progress[token] = progress
         started(f"dask {self.client.scheduler.address}")
         future = self.client.submit(_dask_task, target, payload, token, key=f"bsb-job-{token}", pure=False)
+        deadline = time.monotonic() + timeout_s
         try:
-            return future.result(timeout=timeout_s)
-        except TimeoutError:
-            # Dask cannot stop a running task; it is abandoned and its thread freed when it returns.
-            future.cancel()
-            raise JobFailed(f"exceeded the wall-time limit of {timeout_s:g} s") from None
+            while True:
+                try:
+                    return future.result(timeout=max(0.0, min(deadline - time.monotonic(), CANCEL_POLL_S * 5)))
+                except TimeoutError:
+                    # Dask cannot stop a running task; it is abandoned and its thread freed when it returns.
+                    if cancelled is not None and cancelled.is_set():
+                        future.cancel()
+                        raise JobCancelled("cancelled; its Dask task was abandoned") from None
+                    if time.monotonic() >= deadline:
+                        future.cancel()
+                        raise JobFailed(f"exceeded the wall-time limit of {timeout_s:g} s") from None
+        except (JobFailed, JobCancelled):
+            raise
         except KilledWorker as e:
             raise JobFailed(f"dask worker died: {e}") from None
         except Exception:
@@ -361,14 +401,19 @@ class JobQueue:
         self._wake = threading.Event()
         self._stopping = threading.Event()
         self._threads: list[threading.Thread] = []
+        self._cancels: dict[int, threading.Event] = {}  # running job id -> set to stop it
+        self.per_client: int | None = None  # running jobs one client may hold (set by start)
 
     # -- submitting
 
     def submit(self, kind: str, key: str, payload: dict, model: str | None = None, client: str | None = None,
-               max_queued: int | None = None, timeout_s: float | None = None) -> tuple[dict, bool]:
-        """Queue a job of `kind` unless one for `key` is live; returns (job, created)."""
-        job, created = self.store.submit_job(kind, key, payload, model, KINDS[kind].priority, client, timeout_s,
-                                             max_queued)
+               max_queued: int | None = None, timeout_s: float | None = None,
+               owner: str | None = None) -> tuple[dict, bool]:
+        """Queue a job of `kind` unless one for `key` is live; returns (job, created). The wall-time
+        limit is `timeout_s`, else the kind's for `model`."""
+        job, created = self.store.submit_job(kind, key, payload, model, KINDS[kind].priority, client,
+                                             timeout_s if timeout_s is not None else KINDS[kind].limit(model),
+                                             max_queued, owner)
         if created:
             self._wake.set()
         return job, created
@@ -405,6 +450,7 @@ class JobQueue:
         self.executor = executor
         if executor is None:
             return
+        self.per_client = max(1, executor.slots - 1)
         for slot in range(executor.slots):
             thread = threading.Thread(target=self._loop, name=f"bsb-dispatch-{slot}", daemon=True)
             thread.start()
@@ -420,11 +466,18 @@ class JobQueue:
             thread.join()
         self._threads.clear()
 
+    def cancel(self, job_id: int) -> tuple[dict | None, str | None]:
+        """Cancel a queued or running job (`Store.cancel_job`); a running one's worker is stopped."""
+        job, was = self.store.cancel_job(job_id)
+        if was == "running" and (event := self._cancels.get(job_id)) is not None:
+            event.set()
+        return job, was
+
     def _loop(self) -> None:
         label = f"{os.uname().nodename}:{os.getpid()}"
         while not self._stopping.is_set():
             try:
-                job = self.store.claim_job(label)
+                job = self.store.claim_job(label, self.per_client)
                 if job is not None:
                     self._run(job)
                     continue
@@ -441,11 +494,17 @@ class JobQueue:
             return
         progress = _throttled(
             lambda done, total: self.store.update_job(job_id, progress=min(done / max(total, 1), 1.0)), 0.25)
+        cancelled = self._cancels[job_id] = threading.Event()
         try:
-            value = self.executor.run(kind.target, job["payload"], job["timeout_s"] or kind.timeout_s, progress,
-                                      lambda worker: self.store.update_job(job_id, worker=worker))
+            # A cancel between the claim and the line above found no event to set: the row tells.
+            if (self.store.job(job_id) or {}).get("state") != "running":
+                return
+            value = self.executor.run(kind.target, job["payload"], job["timeout_s"] or kind.limit(job["model"]),
+                                      progress, lambda worker: self.store.update_job(job_id, worker=worker), cancelled)
             if kind.save is not None:
                 kind.save(self.store, value)
+        except JobCancelled:
+            return  # the row says cancelled already
         except Exception as e:
             if self._stopping.is_set():
                 self.store.release_job(job_id)  # stopped under it: not the job's fault
@@ -453,6 +512,8 @@ class JobQueue:
                 error = str(e) if isinstance(e, JobFailed) else traceback.format_exc()[-ERROR_CHARS:]
                 self.store.finish_job(job_id, "failed", error)
             return
+        finally:
+            self._cancels.pop(job_id, None)
         self.store.finish_job(job_id, "done")
 
     def wait(self, job_ids: list[int], timeout_s: float | None = None,

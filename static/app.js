@@ -96,13 +96,23 @@ function getJSON(path, params, { fresh = false } = {}) {
 /* A server reachable beyond loopback wants a token for writes; a link may carry it as #token=... */
 const TOKEN = new URLSearchParams(location.hash.slice(1)).get("token");
 
-/** POST (or another write) with the token when there is one; throws with the API's detail on failure. */
+/* The owner secret the first POST /api/solves returned: later POSTs send it, so every job this page
+ * queues is one owner's, which its cancel buttons (DELETE) must show. Kept for the tab's life. */
+let ownerSecret = sessionStorage.getItem("bsb-owner-secret");
+
+/** POST (or another write) with the token and owner secret when there are; throws with the API's
+ * detail on failure. */
 async function postJSON(path, body, method = "POST") {
   const headers = { "Content-Type": "application/json" };
   if (TOKEN) headers.Authorization = `Bearer ${TOKEN}`;
+  if (ownerSecret) headers["X-Owner-Secret"] = ownerSecret;
   const r = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
   const data = await r.json().catch(() => ({}));
   if (!r.ok) throw new Error(`${r.status} ${path}: ${JSON.stringify(data.detail ?? data)}`);
+  if (data.owner_secret && data.owner_secret !== ownerSecret) {
+    ownerSecret = data.owner_secret;
+    sessionStorage.setItem("bsb-owner-secret", ownerSecret);
+  }
   return data;
 }
 
@@ -1056,7 +1066,9 @@ async function queueIfMissing() {
   try {
     const r = await postJSON("/api/solves", { model: "reduced", sweep: true, condition });
     if (r.id === null || r.state === "done") { await refreshStored(); return; }
-    jobs.set(r.id, { id: r.id, state: r.state, progress: 0, condition, label: scaleLabel({ ts: condition.torque_scale, bs: condition.bos_scale }) });
+    if (r.state === "failed") { reportError(new Error(`that sweep failed before: ${r.error ?? ""}`)); return; }
+    // A job another page queued first is shared, but only its owner may cancel it.
+    jobs.set(r.id, { id: r.id, state: r.state, progress: 0, condition, mine: Boolean(r.owner_secret), label: scaleLabel({ ts: condition.torque_scale, bs: condition.bos_scale }) });
     drawJobs();
     pollJob(r.id);
   } catch (err) {
@@ -1100,7 +1112,7 @@ function drawJobs() {
     state.className = "state";
     state.textContent = j.state === "failed" ? `failed: ${j.error ?? ""}` : j.state;
     li.append(label, bar, state);
-    if (j.state === "queued") {
+    if (j.mine && (j.state === "queued" || j.state === "running")) {
       const cancel = document.createElement("button");
       cancel.type = "button";
       cancel.className = "cancel";

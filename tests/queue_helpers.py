@@ -9,9 +9,12 @@ and serves: `python tests/queue_helpers.py DB PORT WORKERS [TOKEN_FILE]`.
 from __future__ import annotations
 
 import os
+import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
@@ -62,6 +65,20 @@ def start_server(db: Path, port: int, workers: int, token_file: Path | None = No
             time.sleep(0.2)
     proc.kill()
     raise RuntimeError("server did not start")
+
+
+@contextmanager
+def serving(db: Path, workers: int, token_file: Path | None = None) -> Iterator[tuple[str, int, subprocess.Popen]]:
+    """`start_server` on a free port for the block: (base url, port, process)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = start_server(db, port, workers, token_file)
+    try:
+        yield f"http://127.0.0.1:{port}", port, proc
+    finally:
+        proc.terminate()
+        proc.wait(30)
 
 
 def wait_for(predicate, timeout_s: float = 30.0, interval_s: float = 0.1):

@@ -2,6 +2,7 @@
 
 import warnings
 
+import orjson
 import pytest
 
 with warnings.catch_warnings():  # starlette's TestClient warns about its httpx dependency
@@ -88,6 +89,34 @@ def test_summary_and_export(client):
     assert len(lines) == 4 and "active.cop" in lines[0]
     as_json = client.get("/api/export", params={"format": "json", "mass": 1.0}).json()
     assert [r["mass"] for r in as_json["rows"]] == [1.0]
+    ndjson = client.get("/api/export", params={"format": "ndjson", **CURVE})
+    assert ndjson.headers["content-type"] == "application/x-ndjson"
+    assert [orjson.loads(line)["mass"] for line in ndjson.text.splitlines()] == [0.0, 0.5, 1.0]
+    assert client.get("/api/export", params={"format": "json", "mass": 7.0}).json() == {"rows": []}
+
+
+def test_export_is_streamed_with_an_etag_that_moves_with_writes(client, solved):
+    first = client.get("/api/export", params={"format": "json"})
+    assert "content-length" not in first.headers  # streamed: the length is not known up front
+    etag = first.headers["etag"]
+    assert client.get("/api/export", params={"format": "json"}, headers={"If-None-Match": etag}).status_code == 304
+    assert client.get("/api/export", params={"format": "csv"}).headers["etag"] != etag
+    client.app.state.store.put_results([solved[0]])
+    assert client.get("/api/export", params={"format": "json"}, headers={"If-None-Match": etag}).status_code == 200
+
+
+def test_exports_beyond_the_cap_wait_then_get_503(client, monkeypatch):
+    import asyncio
+
+    from bsb_explorer.api import routes_bsb
+
+    monkeypatch.setattr(routes_bsb, "EXPORT_WAIT_S", 0.05)
+    client.app.state.exports = asyncio.Semaphore(0)  # every slot taken
+    busy = client.get("/api/export")
+    assert busy.status_code == 503 and busy.headers["retry-after"]
+    client.app.state.exports = asyncio.Semaphore(1)
+    assert client.get("/api/export").status_code == 200
+    assert client.get("/api/export").status_code == 200  # the slot came back
 
 
 def test_submit_dedupe_and_stored_answer(client):
@@ -98,7 +127,11 @@ def test_submit_dedupe_and_stored_answer(client):
     assert first.json()["id"] == second.json()["id"] and first.json()["state"] == "queued"
     job = client.get(f"/api/solves/{first.json()['id']}").json()
     assert job["condition"]["mass"] == 0.25 and job["sweep"] is False and job["result"] is None
-    assert [j["id"] for j in client.get("/api/solves").json()["jobs"]] == [first.json()["id"]]
+    secret = first.json()["owner_secret"]
+    assert secret and second.json()["owner_secret"] is None  # the second POST is not its owner
+    mine = client.get("/api/solves", headers={"X-Owner-Secret": secret}).json()["jobs"]
+    assert [j["id"] for j in mine] == [first.json()["id"]] and "owner_secret" not in mine[0]
+    assert client.get("/api/solves").json()["jobs"] == []  # no secret, no one's jobs
 
     stored = client.post("/api/solves", json={"model": "reduced", "condition": {**CURVE, "mass": 0.5}})
     assert stored.status_code == 200 and stored.json()["id"] is None and stored.json()["result"]["velocity"]
@@ -108,15 +141,36 @@ def test_submit_dedupe_and_stored_answer(client):
     assert sweep.status_code == 202 and sweep.json()["sweep"] is True
 
 
-def test_cancel_a_queued_job(client):
+def test_cancel_a_queued_or_running_job_with_its_owner_secret(client):
     job = client.post("/api/solves", json={"model": "reduced", "condition": {"mass": 2.0}}).json()
-    cancelled = client.delete(f"/api/solves/{job['id']}")
+    owner = {"X-Owner-Secret": job["owner_secret"]}
+    assert client.delete(f"/api/solves/{job['id']}").status_code == 403
+    assert client.delete(f"/api/solves/{job['id']}", headers={"X-Owner-Secret": "x" * 32}).status_code == 403
+    cancelled = client.delete(f"/api/solves/{job['id']}", headers=owner)
     assert cancelled.status_code == 200 and cancelled.json()["state"] == "cancelled"
-    assert client.delete(f"/api/solves/{job['id']}").status_code == 409  # the docs: only a queued job
-    running = client.post("/api/solves", json={"model": "reduced", "condition": {"mass": 2.5}}).json()
+    assert client.delete(f"/api/solves/{job['id']}", headers=owner).status_code == 409  # cancelled already
+    # The same secret sent with a POST owns that job too.
+    running = client.post("/api/solves", json={"model": "reduced", "condition": {"mass": 2.5}}, headers=owner).json()
+    assert running["owner_secret"] == job["owner_secret"]
     client.app.state.store.claim_job("test")
-    assert client.delete(f"/api/solves/{running['id']}").status_code == 409
-    assert client.delete("/api/solves/999").status_code == 404
+    assert client.delete(f"/api/solves/{running['id']}", headers=owner).json()["state"] == "cancelled"
+    assert client.delete("/api/solves/999", headers=owner).status_code == 404
+    assert client.delete("/api/solves/1", headers={"X-Owner-Secret": "short"}).status_code == 422
+
+
+def test_a_failure_is_remembered_until_forced(client):
+    body = {"model": "reduced", "condition": {"mass": 3.0}}
+    job = client.post("/api/solves", json=body).json()
+    store = client.app.state.store
+    store.claim_job("test")
+    store.finish_job(job["id"], "failed", "exceeded the wall-time limit of 30 s")
+    again = client.post("/api/solves", json=body)
+    assert again.status_code == 200 and again.json()["id"] == job["id"] and again.json()["state"] == "failed"
+    assert "wall-time" in again.json()["error"]
+    forced = client.post("/api/solves", json={**body, "force": True})
+    assert forced.status_code == 202 and forced.json()["id"] != job["id"] and forced.json()["state"] == "queued"
+    assert client.post("/api/solves", json=body).json()["id"] == forced.json()["id"]  # the live re-run
+    assert client.post("/api/solves", json={**body, "force": "yes"}).status_code == 422
 
 
 def test_per_client_cap_on_queued_jobs(tmp_path):
@@ -133,9 +187,13 @@ def test_writes_need_the_token_when_one_is_set(tmp_path):
         assert c.post("/api/solves", json=body).status_code == 401
         assert c.post("/api/solves", json=body, headers={"Authorization": "Bearer wrong"}).status_code == 401
         assert c.delete("/api/solves/1").status_code == 401
-        ok = c.post("/api/solves", json=body, headers={"Authorization": "Bearer s3cret"})
+        operator = {"Authorization": "Bearer s3cret"}
+        ok = c.post("/api/solves", json=body, headers=operator)
         assert ok.status_code == 202
         assert c.get(f"/api/solves/{ok.json()['id']}").status_code == 200  # reads stay open
+        # The server's token sees and cancels every job, with no owner secret.
+        assert [j["id"] for j in c.get("/api/solves", headers=operator).json()["jobs"]] == [ok.json()["id"]]
+        assert c.delete(f"/api/solves/{ok.json()['id']}", headers=operator).status_code == 200
 
 
 @pytest.mark.parametrize("params, field", [

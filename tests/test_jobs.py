@@ -101,3 +101,23 @@ def test_stopping_returns_running_jobs_to_the_queue_and_a_restart_runs_them(tmp_
     finally:
         second.stop()
         store.close()
+
+
+def test_a_running_job_is_cancelled_and_its_worker_replaced(running):
+    queue, executor = running
+    job, _ = queue.submit("sleep", "sleep-cancel", {"seconds": 20})
+    pid = queue_helpers.wait_for(lambda: ((queue.store.job(job["id"]) or {}).get("worker") or "").startswith("pid ")
+                                 and int(queue.store.job(job["id"])["worker"].split()[1]))
+    cancelled, was = queue.cancel(job["id"])
+    assert was == "running" and cancelled["state"] == "cancelled"
+    queue_helpers.wait_for(lambda: pid not in executor.pids(), timeout_s=10)  # stopped, not left to sleep on
+    assert queue.store.job(job["id"])["state"] == "cancelled"
+    after, _ = queue.submit_solve(ReducedCondition(mass=0.65))
+    assert queue.wait([after["id"]], timeout_s=60)[0]["state"] == "done"
+
+
+def test_wall_time_limits_are_per_model():
+    from bsb_explorer.jobs import KINDS, SOLVE_LIMITS
+
+    assert KINDS["solve"].limit("reduced") == SOLVE_LIMITS["reduced"] < KINDS["solve"].limit("lifting")
+    assert KINDS["sweep"].limit(None) == KINDS["sweep"].timeout_s

@@ -89,15 +89,46 @@ def test_jobs_dedupe_by_key_cap_per_client_and_requeue(store):
     assert store.submit_job("solve", "k1", {})[1]  # a failed key may be asked again
 
 
-def test_cancel_only_queued_jobs(store):
+def test_cancel_queued_and_running_jobs_once(store):
     job, _ = store.submit_job("solve", "k", {})
-    cancelled, changed = store.cancel_job(job["id"])
-    assert cancelled["state"] == "cancelled" and changed
-    assert store.cancel_job(job["id"]) == (cancelled, False)  # once only
+    cancelled, was = store.cancel_job(job["id"])
+    assert cancelled["state"] == "cancelled" and was == "queued"
+    assert store.cancel_job(job["id"]) == (cancelled, None)  # once only
     running, _ = store.submit_job("solve", "r", {})
     store.claim_job("test")
-    assert store.cancel_job(running["id"])[0]["state"] == "running"
-    assert store.cancel_job(999) == (None, False)
+    assert store.cancel_job(running["id"]) == (store.job(running["id"]), "running")
+    store.finish_job(running["id"], "done")  # a result arriving after the cancel changes nothing
+    assert store.job(running["id"])["state"] == "cancelled"
+    assert store.cancel_job(999) == (None, None)
+
+
+def test_job_ids_are_random_and_listed_newest_first(store):
+    made = [store.submit_job("solve", f"k{i}", {}, owner="a" if i % 2 else "b")[0] for i in range(6)]
+    ids = [j["id"] for j in made]
+    assert any(b - a != 1 for a, b in zip(ids, ids[1:]))  # not counted up
+    assert all(0 < i < 2**53 for i in ids)
+    assert [j["id"] for j in store.jobs()] == ids[::-1]
+    assert [j["id"] for j in store.jobs(owner="a")] == ids[1::2][::-1]
+
+
+def test_claim_is_fair_across_clients(store):
+    for i in range(3):
+        store.submit_job("solve", f"a{i}", {}, client="a")
+    store.submit_job("solve", "b0", {}, client="b")
+    first = store.claim_job("w", per_client=1)
+    assert first["client"] == "a"
+    assert store.claim_job("w", per_client=1)["client"] == "b"  # a already runs one: b's turn
+    assert store.claim_job("w", per_client=1) is None  # both at their limit; a's others wait
+    store.finish_job(first["id"], "done")
+    assert store.claim_job("w", per_client=1)["client"] == "a"
+
+
+def test_the_last_failure_of_a_key(store):
+    job, _ = store.submit_job("solve", "k", {})
+    assert store.last_failure("k") is None
+    store.claim_job("w")
+    store.finish_job(job["id"], "failed", "too long")
+    assert store.last_failure("k")["error"] == "too long"
 
 
 def test_shipping_and_merging_into_a_user_copy(tmp_path, curve_solves):

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import gc
 import importlib
 import importlib.util
@@ -39,6 +40,7 @@ PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 NO_TELEMETRY = ({"telemetry": {"tracing": False, "metrics": False, "logs": False, "operation_spans": False}}
                 if "telemetry" in inspect.signature(FastAPI.__init__).parameters else {})
 MAX_QUEUED_PER_CLIENT = 50
+MAX_EXPORTS = 2  # exports streamed at once (each keeps a core busy); the others wait for a slot
 # A 422 names every bad field but echoes only short inputs, and at most this many errors: an answer
 # must not grow with what was sent.
 MAX_ERRORS = 20
@@ -118,6 +120,7 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
     app.state.token = token
     app.state.viewer = viewer
     app.state.max_queued_per_client = max_queued_per_client
+    app.state.exports = asyncio.Semaphore(MAX_EXPORTS)
 
     @app.exception_handler(RequestValidationError)
     async def invalid(request: Request, exc: RequestValidationError) -> Response:

@@ -3,12 +3,13 @@ through the schemas, and the responses built from cached, pre-serialised JSON (w
 
 from __future__ import annotations
 
+import hashlib
 from functools import lru_cache
 from typing import Annotated, Any, TypeVar
 from urllib.parse import parse_qsl
 
 import orjson
-from fastapi import Depends, Request
+from fastapi import Depends, Header, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, ValidationError
@@ -16,6 +17,8 @@ from pydantic import BaseModel, ValidationError
 from ..jobs import JobQueue
 from ..store import Store
 from .cache import Cached
+from .guard import bearer_matches
+from .schemas import OwnerSecret
 
 HINT = "POST /api/solves"
 
@@ -42,9 +45,23 @@ async def client_id(request: Request) -> str:
     return request.client.host if request.client else "unknown"
 
 
+async def is_operator(request: Request) -> bool:
+    """Whether the request carries the server's token: it may see and cancel every job."""
+    token: str | None = request.app.state.token
+    return token is not None and bearer_matches(request.headers.get("authorization"), token)
+
+
+def owner_hash(secret: str) -> str:
+    """What the store keeps of an owner secret: its hash, so the file holds nothing to present."""
+    return hashlib.sha256(secret.encode()).hexdigest()[:32]
+
+
 StoreDep = Annotated[Store, Depends(get_store)]
 QueueDep = Annotated[JobQueue, Depends(get_queue)]
 ClientDep = Annotated[str, Depends(client_id)]
+OperatorDep = Annotated[bool, Depends(is_operator)]
+OwnerDep = Annotated[OwnerSecret | None, Header(alias="X-Owner-Secret",
+                                                description="the secret POST /api/solves returned")]
 
 
 def cached_response(request: Request, cached: Cached, missing: str) -> Response:

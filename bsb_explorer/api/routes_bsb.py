@@ -1,18 +1,24 @@
 """Read routes of every family: health, models and their parameter ranges, the summary of every stored
-sweep, and export. Each family's own read routes are its `Family.routes` module."""
+sweep, and export (streamed). Each family's own read routes are its `Family.routes` module."""
 
 from __future__ import annotations
 
+import asyncio
+import hashlib
 import typing
+from collections.abc import AsyncIterator, Iterator
 from typing import Literal
 
+import anyio
+import orjson
 from fastapi import APIRouter, Request
-from fastapi.responses import Response
+from fastapi.responses import Response, StreamingResponse
 from pydantic.fields import FieldInfo
+from starlette.background import BackgroundTask
 
 from .. import registry
 from ..family import MASS_STEP
-from ..store import Store, rows_to_csv
+from ..store import Store, csv_chunks
 from .deps import OrjsonResponse, StoreDep, cached_response, query_openapi, read_query
 from .schemas import ExportQuery, Health, Missing, Models, SummaryRows
 
@@ -74,13 +80,75 @@ async def summary(request: Request) -> Response:
     return cached_response(request, cached, "no summary")
 
 
-@router.get("/export", responses={200: {"content": {"text/csv": {}, "application/json": {}}}},
+def _json_chunks(batches: Iterator[list[dict]]) -> Iterator[bytes]:
+    """`{"rows": [...]}`, one chunk per batch of rows."""
+    yield b'{"rows":['
+    for i, rows in enumerate(batches):
+        if rows:
+            yield (b"," if i else b"") + orjson.dumps(rows, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1]
+    yield b"]}"
+
+
+def _ndjson_chunks(batches: Iterator[list[dict]]) -> Iterator[bytes]:
+    """One JSON row per line."""
+    for rows in batches:
+        yield b"".join(orjson.dumps(row, option=orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_APPEND_NEWLINE) for row in rows)
+
+
+EXPORT_TYPES = {"csv": "text/csv", "json": "application/json", "ndjson": "application/x-ndjson"}
+EXPORT_WAIT_S = 30.0  # how long an export waits for one of the app's export slots before a 503
+
+
+class _Slot:
+    """One of the app's export slots, given back once, by whichever of the stream's end or the
+    response's end comes first."""
+
+    def __init__(self, semaphore: asyncio.Semaphore) -> None:
+        self._semaphore: asyncio.Semaphore | None = semaphore
+
+    def release(self) -> None:
+        if self._semaphore is not None:
+            self._semaphore.release()
+            self._semaphore = None
+
+
+async def _stream(chunks: Iterator[bytes | str], batches: Iterator, slot: _Slot) -> AsyncIterator[bytes | str]:
+    """`chunks` (encoded `batches`) advanced in a worker thread, one at a time: SQLite reads and
+    encoding stay off the event loop, and the next chunk is read only once the last is sent, so
+    memory stays at one batch."""
+    try:
+        while (chunk := await anyio.to_thread.run_sync(next, chunks, None)) is not None:
+            yield chunk
+    finally:
+        slot.release()
+        await anyio.to_thread.run_sync(lambda: (chunks.close(), batches.close()))  # and the export's connection
+
+
+@router.get("/export", responses={200: {"content": {t: {} for t in EXPORT_TYPES.values()}},
+                                  503: {"model": Missing, "description": "every export slot is busy"}},
             openapi_extra=query_openapi(ExportQuery))
-def export(request: Request, store: StoreDep) -> Response:
-    """Stored points of one model (no trajectories), filtered like the curve route, as CSV or JSON."""
+async def export(request: Request) -> Response:
+    """Stored points of one model (no trajectories), filtered like the curve route, as CSV, JSON or
+    NDJSON, streamed (a few exports at a time; the others wait for a slot). The ETag changes with
+    every write of results; `If-None-Match` with it gives 304."""
     query = read_query(request, ExportQuery)
-    rows = store.export_rows(query.model, query.filters())
-    if query.format == "json":
-        return OrjsonResponse({"rows": rows})
-    return Response(rows_to_csv(rows, query.model), media_type="text/csv",
-                    headers={"Content-Disposition": f'attachment; filename="bsb-{query.model}.csv"'})
+    store: Store = request.app.state.store
+    filters = query.filters()
+    digest = hashlib.blake2b(repr((store.generation(), store.settings(query.model)[1], query.format, query.model,
+                                   sorted(filters.items()))).encode(), digest_size=12).hexdigest()
+    headers = {"ETag": f'"{digest}"', "Cache-Control": "no-cache",
+               "Content-Disposition": f'attachment; filename="bsb-{query.model}.{query.format}"'}
+    if request.headers.get("if-none-match") == headers["ETag"]:
+        return Response(status_code=304, headers=headers)
+    semaphore: asyncio.Semaphore = request.app.state.exports
+    try:
+        await asyncio.wait_for(semaphore.acquire(), EXPORT_WAIT_S)
+    except TimeoutError:
+        return OrjsonResponse({"detail": "every export slot is busy; try again"}, status_code=503,
+                              headers={"Retry-After": "5"})
+    slot = _Slot(semaphore)
+    batches = store.export_batches(query.model, filters)
+    chunks = {"csv": lambda: csv_chunks(batches, query.model), "json": lambda: _json_chunks(batches),
+              "ndjson": lambda: _ndjson_chunks(batches)}[query.format]()
+    return StreamingResponse(_stream(chunks, batches, slot), media_type=EXPORT_TYPES[query.format], headers=headers,
+                             background=BackgroundTask(slot.release))

@@ -1,15 +1,30 @@
 """The solve queue over REST: submit a condition or a sweep (deduplicated; answered from the store
-when already solved), follow a job, list jobs, cancel a queued one."""
+when already solved, or with its failure under the current settings unless forced), follow a job,
+list one's own jobs, cancel a queued or running one.
+
+Each POST answers with an owner secret (or takes the one the client sends in X-Owner-Secret): it
+lists the client's jobs and cancels them; the server's token does both for every job."""
 
 from __future__ import annotations
 
+import secrets
 from typing import Annotated
 
 from fastapi import APIRouter, Path, Request
 from fastapi.responses import Response
 
 from ..store import QueueFull, Store
-from .deps import ClientDep, OrjsonResponse, QueueDep, StoreDep, query_openapi, read_query
+from .deps import (
+    ClientDep,
+    OperatorDep,
+    OrjsonResponse,
+    OwnerDep,
+    QueueDep,
+    StoreDep,
+    owner_hash,
+    query_openapi,
+    read_query,
+)
 from .schemas import Job, Jobs, JobsQuery, Missing, SolveRequest
 
 router = APIRouter(prefix="/api", tags=["solves"])
@@ -31,11 +46,14 @@ def job_view(store: Store, job: dict, with_result: bool = True) -> dict:
 
 
 @router.post("/solves", status_code=202, response_model=Job,
-             responses={200: {"model": Job, "description": "already stored: the result, no job"},
+             responses={200: {"model": Job, "description": "already stored: the result, no job; or the job that "
+                                                          "failed under the current settings (force: true re-runs)"},
                         401: {"model": Missing}, 429: {"model": Missing, "description": "too many queued jobs"}})
-def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDep, client: ClientDep) -> Response:
+def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDep, client: ClientDep,
+           owner: OwnerDep = None) -> Response:
     """Queue one solve, or a sweep over the object mass; the same request again returns the same
-    job, and one already stored answers 200 with the result."""
+    job, one already stored answers 200 with the result, and one that failed under the current
+    settings answers 200 with that failed job unless `force` is true."""
     sweep = body.sweep
     fixed = body.condition.model_dump()
     if sweep:
@@ -46,7 +64,11 @@ def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDe
         condition = stored["condition"]
         return OrjsonResponse(Job(id=None, state="done", progress=1.0, model=body.model, condition=condition,
                                   sweep=sweep, result=stored).model_dump(), status_code=200)
-    options = {"client": client, "max_queued": request.app.state.max_queued_per_client}
+    key = store.curve_key(body.model, fixed) if sweep else store.result_key(body.condition)
+    if not body.force and (failed := store.last_failure(key)) is not None:
+        return OrjsonResponse(job_view(store, failed, with_result=False), status_code=200)
+    secret = owner or secrets.token_urlsafe(24)
+    options = {"client": client, "max_queued": request.app.state.max_queued_per_client, "owner": owner_hash(secret)}
     try:
         if sweep:
             job, _ = queue.submit_sweep(body.model, fixed, **options)
@@ -54,14 +76,21 @@ def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDe
             job, _ = queue.submit_solve(body.condition, **options)
     except QueueFull as e:
         return OrjsonResponse({"detail": str(e)}, status_code=429)
-    return OrjsonResponse(job_view(store, job, with_result=False), status_code=202)
+    # A job someone else submitted first is shared, but stays theirs to cancel.
+    mine = job["owner"] == options["owner"]
+    view = job_view(store, job, with_result=False) | {"owner_secret": secret if mine else None}
+    return OrjsonResponse(view, status_code=202)
 
 
 @router.get("/solves", response_model=Jobs, openapi_extra=query_openapi(JobsQuery))
-def list_jobs(request: Request, store: StoreDep) -> Response:
-    """The newest jobs (without results), optionally in one state."""
+def list_jobs(request: Request, store: StoreDep, operator: OperatorDep, owner: OwnerDep = None) -> Response:
+    """The caller's newest jobs (those of its X-Owner-Secret; every job with the server's token),
+    without results, optionally in one state."""
     query = read_query(request, JobsQuery)
-    jobs = store.jobs(query.state, query.limit)
+    if operator:
+        jobs = store.jobs(query.state, query.limit)
+    else:
+        jobs = [] if owner is None else store.jobs(query.state, query.limit, owner=owner_hash(owner))
     return OrjsonResponse({"jobs": [job_view(store, j, with_result=False) for j in jobs]})
 
 
@@ -75,13 +104,21 @@ def get_job(job_id: JobId, store: StoreDep) -> Response:
 
 
 @router.delete("/solves/{job_id}", response_model=Job,
-               responses={**UNKNOWN, 401: {"model": Missing}, 409: {"model": Missing, "description": "not queued"}})
-def cancel(job_id: JobId, store: StoreDep) -> Response:
-    """Cancel a queued job (a running one runs to its end)."""
-    job, cancelled = store.cancel_job(job_id)
+               responses={**UNKNOWN, 401: {"model": Missing},
+                          403: {"model": Missing,
+                                "description": "neither the job's owner secret nor the server's token"},
+                          409: {"model": Missing, "description": "ended or cancelled before"}})
+def cancel(job_id: JobId, store: StoreDep, queue: QueueDep, operator: OperatorDep, owner: OwnerDep = None) -> Response:
+    """Cancel a queued job, or a running one (its worker is stopped and replaced); needs the job's
+    owner secret (X-Owner-Secret) or the server's token."""
+    job = store.job(job_id)
     if job is None:
         return OrjsonResponse({"detail": f"no job {job_id}"}, status_code=404)
-    if not cancelled:
-        return OrjsonResponse({"detail": f"job {job_id} is {job['state']}; only a queued job can be cancelled"},
-                              status_code=409)
+    if not operator and (owner is None or job["owner"] != owner_hash(owner)):
+        return OrjsonResponse({"detail": "cancelling needs the job's owner secret (X-Owner-Secret) "
+                                         "or the server's token"}, status_code=403)
+    job, was = queue.cancel(job_id)
+    if was is None:
+        return OrjsonResponse({"detail": f"job {job_id} is {job['state']}; only a queued or running job can be "
+                                         "cancelled"}, status_code=409)
     return OrjsonResponse(job_view(store, job, with_result=False))

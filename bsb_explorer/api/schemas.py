@@ -75,9 +75,9 @@ _ExportFilters = create_model("_ExportFilters", __config__=STRICT, **_filter_fie
 
 
 class ExportQuery(_ExportFilters):
-    """Stored points of one model as CSV or JSON, optionally filtered by any of its parameters."""
+    """Stored points of one model as CSV, JSON or NDJSON, optionally filtered by any of its parameters."""
 
-    format: Literal["csv", "json"] = "csv"
+    format: Literal["csv", "json", "ndjson"] = "csv"
     model: ModelName = "reduced"
 
     @model_validator(mode="after")
@@ -107,10 +107,15 @@ def _title(family: Family) -> str:
     return family.name[:1].upper() + family.name[1:]
 
 
+# Every solve and sweep request may ask to run again what failed under the current settings.
+FORCE = (bool, Field(False, description="run it again although it failed under the current settings "
+                                        "(a remembered failure is the answer otherwise)"))
+
+
 def _solve_model(family: Family) -> type[BaseModel]:
     """The request for one solve of `family`: {"model", "condition"}."""
     return create_model(f"{_title(family)}Solve", __config__=BODY, __doc__=f"One solve of the {family.name} model.",
-                        model=(Literal[family.name], ...), sweep=(Literal[False], False),
+                        model=(Literal[family.name], ...), sweep=(Literal[False], False), force=FORCE,
                         condition=(body_model(family.condition), ...))
 
 
@@ -120,7 +125,8 @@ def _sweep_model(family: Family) -> type[BaseModel]:
                        f"A {family.name}-model sweep over the object mass.", config=BODY)
     return create_model(f"{_title(family)}Sweep", __config__=BODY,
                         __doc__=f"A sweep of the {family.name} model over the object mass, with its summary.",
-                        model=(Literal[family.name], ...), sweep=(Literal[True], ...), condition=(condition, ...))
+                        model=(Literal[family.name], ...), sweep=(Literal[True], ...), force=FORCE,
+                        condition=(condition, ...))
 
 
 SOLVES = {f.name: _solve_model(f) for f in registry.families()}
@@ -154,6 +160,10 @@ SolveRequest = Annotated[
                   custom_error_message=f"model must be {_either(list(SOLVES))}; "
                                        f"sweep: true is for {_either(list(SWEEPS))} only"),
 ]
+
+
+# The secret a submitter holds for its jobs (as POST /api/solves returns it): URL-safe base64 text.
+OwnerSecret = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{16,64}$")]
 
 
 # -- responses (documentation; handlers send pre-serialised bytes) --------------------------------
@@ -216,6 +226,9 @@ class Job(BaseModel):
     created: float | None = None
     started: float | None = None
     finished: float | None = None
+    owner_secret: str | None = Field(None, description="POST only: the secret that cancels this job and lists "
+                                                       "it (header X-Owner-Secret); null for a job another "
+                                                       "client submitted first")
 
 
 class Jobs(BaseModel):

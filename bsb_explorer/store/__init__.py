@@ -10,7 +10,7 @@ Tables (schema version in `PRAGMA user_version`, upgraded by `schema.MIGRATIONS`
   solver settings never mix.
 - `curves`: the summary of one sweep (transition, critical mass, ...), keyed like results but without
   the swept parameter; a curve row means the sweep finished.
-- `jobs`: the durable solve queue (see jobs.py for how it runs).
+- `jobs`: the durable solve queue (see jobs.py for how it runs), with random ids and owners.
 - `dictionaries`: those zstd dictionaries, by the id every blob's frame names.
 - `meta`: build id of a shipped database and the write generation that keeps caches honest.
 
@@ -34,12 +34,12 @@ from .. import registry
 from ..blobs import digits as blob_digits
 from .files import copy_database
 from .job_rows import ACTIVE_STATES, JOB_STATES, JobRows, QueueFull
-from .results import POINT_FIELDS, ModelUnavailable, Results, rows_to_csv
+from .results import POINT_FIELDS, ModelUnavailable, Results, csv_chunks, rows_to_csv
 from .schema import PAGE_SIZE, SCHEMA_VERSION, condition_columns, connect, migrate, schema_version
 from .shipping import Shipping
 
 __all__ = ["ACTIVE_STATES", "JOB_STATES", "PAGE_SIZE", "POINT_FIELDS", "SCHEMA_VERSION", "ModelUnavailable",
-           "QueueFull", "Store", "blob_digits", "condition_columns", "copy_database", "rows_to_csv"]
+           "QueueFull", "Store", "blob_digits", "condition_columns", "copy_database", "csv_chunks", "rows_to_csv"]
 
 WriteListener = Callable[[int, list[dict]], None]
 """Told of each write of results: (the generation before it, the rows and curve conditions written)."""

@@ -6,7 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 import orjson
@@ -15,20 +15,33 @@ import zstandard
 
 from .. import blobs, registry
 from ..conditions import condition_hash, stable_hash
-from .schema import OUTCOME, OUTCOME_JSON, dicts, dumps, q, where
+from .schema import OUTCOME, OUTCOME_JSON, connect, dicts, dumps, q, where
 
 # The keys of a result dict that have columns of their own; the rest goes into the blob.
 _KNOWN = {"model", "condition", "settings_hash", *OUTCOME, *OUTCOME_JSON}
 # What a point of a curve carries; the trajectory stays in the blob until a single point is asked for.
 POINT_FIELDS = (*OUTCOME, *OUTCOME_JSON)
+def csv_chunks(batches: Iterable[list[dict]], model: str) -> Iterator[str]:
+    """`Store.export_batches` as CSV text, one chunk per batch: the header (the first row's columns,
+    or the condition's alone when there are no rows) with the first."""
+    text = io.StringIO()
+    writer = None
+    for rows in batches:
+        if writer is None:
+            columns = list(rows[0]) if rows else ["model", *registry.get(model).parameters()]
+            writer = csv.DictWriter(text, columns, restval="", extrasaction="ignore")
+            writer.writeheader()
+        writer.writerows(rows)
+        yield text.getvalue()
+        text.seek(0)
+        text.truncate()
+    if writer is None:
+        yield from csv_chunks([[]], model)
+
+
 def rows_to_csv(rows: list[dict], model: str) -> str:
     """`Store.export_rows` as CSV text (a header only when there are no rows)."""
-    text = io.StringIO()
-    columns = list(rows[0]) if rows else ["model", *registry.get(model).parameters()]
-    writer = csv.DictWriter(text, columns, restval="", extrasaction="ignore")
-    writer.writeheader()
-    writer.writerows(rows)
-    return text.getvalue()
+    return "".join(csv_chunks([rows], model))
 
 
 class ModelUnavailable(LookupError):
@@ -190,13 +203,17 @@ class Results:
         """The WHERE clause of `model`'s rows under the current settings that match `filters`."""
         return where(self.rounded(model, filters) | {"settings_hash": self.settings(model)[1]})
 
+    def _points_sql(self, model: str, filters: dict, order_by: str | tuple[str, ...],
+                    axes: tuple[str, ...] = (), extra: tuple[str, ...] = ()) -> tuple[str, list]:
+        where, params = self._current(model, filters)
+        order = q(*((order_by,) if isinstance(order_by, str) else order_by))
+        return f"SELECT {q(*axes, *POINT_FIELDS, *extra)} FROM results WHERE {where} ORDER BY {order}", params
+
     def points(self, model: str, filters: dict, order_by: str | tuple[str, ...],
                axes: tuple[str, ...] = (), extra: tuple[str, ...] = ()) -> list[dict]:
         """Stored points of `model` (current settings) matching `filters`, sorted by `order_by`, each as
         {axes..., outcome fields..., extra...}; `axes` may name condition columns or com_x0 / com_y0."""
-        where, params = self._current(model, filters)
-        order = q(*((order_by,) if isinstance(order_by, str) else order_by))
-        sql = f"SELECT {q(*axes, *POINT_FIELDS, *extra)} FROM results WHERE {where} ORDER BY {order}"
+        sql, params = self._points_sql(model, filters, order_by, axes, extra)
         return [_outcome(row) for row in dicts(self.db.execute(sql, params))]
 
     def axis_means(self, model: str, filters: dict, axis: str, column: str) -> list[tuple[float, float]]:
@@ -241,13 +258,27 @@ class Results:
     def export_rows(self, model: str, filters: dict) -> list[dict]:
         """Flat rows of stored points of `model` for CSV/JSON export: condition columns, outcome, and
         one column per active-constraint flag and momentum rate (`active.cop`, `momentum_rates.Hdot`)."""
+        return [row for rows in self.export_batches(model, filters) for row in rows]
+
+    def export_batches(self, model: str, filters: dict, size: int = 500) -> Iterator[list[dict]]:
+        """`export_rows` `size` rows at a time, read through a read-only connection of its own (the
+        iterator may be advanced from any thread, and holds no more than one batch)."""
         names = registry.get(model).parameters()
-        rows = self.points(model, filters, order_by=names, axes=("model", *names), extra=("settings_hash",))
-        for row in rows:
-            for k in OUTCOME_JSON:
-                for name, value in (row.pop(k) or {}).items():
-                    row[f"{k}.{name}"] = value
-        return rows
+        sql, params = self._points_sql(model, filters, order_by=names, axes=("model", *names),
+                                       extra=("settings_hash",))
+        conn = connect(self.path, readonly=True)
+        try:
+            cursor = conn.execute(sql, params)
+            columns = [d[0] for d in cursor.description]
+            while batch := cursor.fetchmany(size):
+                rows = [_outcome(dict(zip(columns, values, strict=True))) for values in batch]
+                for row in rows:
+                    for k in OUTCOME_JSON:
+                        for name, value in (row.pop(k) or {}).items():
+                            row[f"{k}.{name}"] = value
+                yield rows
+        finally:
+            conn.close()
 
     def counts(self) -> dict:
         """Results and curves per model under the current solver settings (what the routes serve),

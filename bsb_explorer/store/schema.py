@@ -121,7 +121,7 @@ def schema_version(db: sqlite_utils.Database) -> int:
 
 def migrate(db: sqlite_utils.Database, path: Path) -> None:
     """Bring the file (inside a write transaction) to SCHEMA_VERSION, and give every condition
-    parameter of every registered family its column."""
+    parameter of every registered family its column and every job its owner column."""
     version = schema_version(db)
     if version > SCHEMA_VERSION:
         raise RuntimeError(f"{path} has schema version {version}, newer than this package's")
@@ -133,3 +133,7 @@ def migrate(db: sqlite_utils.Database, path: Path) -> None:
         for name, kind in condition_columns().items():
             if name not in have:
                 db[table].add_column(name, kind)
+    # Job owners, added to a file of the same schema version (older builds and the shipped file still read it).
+    if "owner" not in db["jobs"].columns_dict:
+        db["jobs"].add_column("owner", str)
+        db["jobs"].create_index(["owner", "created"])
