@@ -1,4 +1,8 @@
-"""Speed of the reduced-order BSB engine: per-NLP solve times and the whole Table I on 1 and 2 processes.
+"""Speed of the reduced-order BSB engine, in fresh and in long-lived processes.
+
+The server's queue workers solve one curve after another for hours, so every figure that matters to
+a user is taken in a process that has already solved: the same sweep three times in a row, a sweep
+after other conditions, and the whole Table I twice in the same two worker processes.
 
 Run: python benchmarks/reduced.py   (prints the figures recorded in docs/BENCHMARKS.md)
 """
@@ -6,11 +10,14 @@ Run: python benchmarks/reduced.py   (prints the figures recorded in docs/BENCHMA
 from __future__ import annotations
 
 import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 
 import numpy as np
 
 from bsb_explorer.problems.reduced_bsb import ReducedBSB
-from bsb_explorer.sweeps import table1
+from bsb_explorer.sweeps import TABLE1, sweep_reduced
 
 
 def cold_solves(problem: ReducedBSB, masses: np.ndarray) -> list[float]:
@@ -28,25 +35,66 @@ def warm_solves(problem: ReducedBSB, masses: np.ndarray) -> list[float]:
 
 def describe(name: str, times: list[float]) -> None:
     ms = 1e3 * np.asarray(times)
-    print(f"{name:<38} n={ms.size:4d}  median {np.median(ms):6.2f} ms  p95 {np.percentile(ms, 95):7.2f} ms")
+    print(f"{name:<44} n={ms.size:4d}  median {np.median(ms):6.2f} ms  p95 {np.percentile(ms, 95):7.2f} ms")
+
+
+def timed_sweep(torque_scale: float, bos_scale: float) -> tuple[dict, float]:
+    start = time.perf_counter()
+    sweep = sweep_reduced(torque_scale, bos_scale)
+    return sweep, time.perf_counter() - start
+
+
+def sweep_row(label: str, sweep: dict, wall: float) -> None:
+    """One row of issue 18's table: points solved by SQP / by the IPOPT fallback, medians, wall."""
+    points = sweep["points"]
+    solvers = Counter(p["solver"] for p in points)
+    print(f"| {label:<28} | {solvers['sqpmethod']} / {solvers['ipopt']} (of {len(points)}) "
+          f"| {np.median([p['iterations'] for p in points]):.0f} | {1e3 * np.median(sweep['solve_times_s']):.1f} ms "
+          f"| {wall:.2f} s |")
+
+
+def table1_row(condition: tuple[float, float]) -> tuple[float, int]:
+    """One Table I sweep in a worker: its wall time and number of NLPs."""
+    sweep, wall = timed_sweep(*condition)
+    return wall, len(sweep["solve_times_s"])
+
+
+def table1_twice_in_the_same_workers(workers: int = 2) -> None:
+    # Longest first, as `sweeps.table1` orders them: the 2 tau_ref sweeps cover the widest mass range.
+    order = sorted(TABLE1, key=lambda c: -c[0])
+    with ProcessPoolExecutor(workers, mp_context=get_context("forkserver")) as pool:
+        list(pool.map(time.sleep, [0.0] * workers))  # start the workers before the clock runs
+        for run in (1, 2):
+            start = time.perf_counter()
+            rows = list(pool.map(table1_row, order))
+            wall = time.perf_counter() - start
+            print(f"Table I, run {run} in the same {workers} worker processes: {wall:6.2f} s "
+                  f"({sum(n for _, n in rows)} NLPs, longest sweep {max(w for w, _ in rows):.2f} s)")
 
 
 def main() -> None:
     start = time.perf_counter()
     problem = ReducedBSB()
-    print(f"build (once per discretisation)        {time.perf_counter() - start:6.3f} s")
+    print(f"build (once per discretisation)             {time.perf_counter() - start:6.3f} s")
     masses = np.arange(0.0, 2.55, 0.05)
     warm_solves(problem, masses)  # first calls load the solver libraries
     describe("warm continuation, (1,1), 0-2.5 kg", warm_solves(problem, masses))
     describe("cold start, (1,1), 0-2.5 kg", cold_solves(problem, masses))
-    for workers in (1, 2):
-        start = time.perf_counter()
-        rows = table1(workers=workers)
-        wall = time.perf_counter() - start
-        times = [t for row in rows for t in row["solve_times_s"]]
-        describe(f"Table I, every NLP ({workers} process{'es' if workers > 1 else ''})", times)
-        print(f"Table I wall time, {workers} process{'es' if workers > 1 else ''}:     {wall:6.2f} s "
-              f"({len(times)} NLPs)")
+
+    print("\n| sweep_reduced(1, 1) in one process | SQP / IPOPT fallbacks | median iterations "
+          "| median solve | sweep wall |")
+    print("|---|---|---|---|---|")
+    for run in (1, 2, 3):
+        sweep_row(f"run {run}", *timed_sweep(1.0, 1.0))
+    for condition in ((2.0, 2.0), (0.3, 1.0), (1.0, 0.5)):
+        timed_sweep(*condition)
+    sweep_row("after (2,2), (0.3,1), (1,0.5)", *timed_sweep(1.0, 1.0))
+    print("\nA new curve in a warm process (each condition new to it):")
+    for condition in ((1.5, 1.0), (1.0, 1.5), (0.7, 0.8)):
+        sweep, wall = timed_sweep(*condition)
+        print(f"  sweep_reduced{condition}: {wall:5.2f} s, {len(sweep['solve_times_s'])} NLPs")
+    print()
+    table1_twice_in_the_same_workers()
 
 
 if __name__ == "__main__":

@@ -3,8 +3,10 @@
 Decision variables are the B-spline control points of both joints, so q, qdot, qddot are analytic and
 the torques follow from inverse dynamics: there are no dynamics defects to satisfy. Joint speeds are
 bounded on the derivative's control points (convex hull: holds for all t); torque, CoP, normal force
-and friction are sampled several times inside every knot interval. The solver is built once per
-discretisation; mass, BoS, torque limit, pose and direction change only parameters and bounds.
+and friction are sampled several times inside every knot interval. The NLP and its derivatives are
+built once per discretisation; mass, BoS, torque limit, pose and direction change only parameters and
+bounds. Every solve starts a new SQP solver over those derivatives, so that no QP state passes from one
+NLP to the next (see `reduced_settings.FRESH_SQP`).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from ..conditions import ReducedCondition
 from ..dynamics.reduced import symbolic_functions
 from ..models.reduced import ReducedMechanism, initial_pose
 from .bspline import UniformBSpline
-from .reduced_settings import IPOPT_OPTIONS, MAX_ITER, SQP_OPTIONS, Discretisation, settings
+from .reduced_settings import FRESH_SQP, IPOPT_OPTIONS, MAX_ITER, SQP_OPTIONS, Discretisation, settings
 
 ACTIVE_TOL = 1e-3  # relative closeness to a bound that counts as active
 ACTIVE_KEYS = ("torque_t0", "torque_any", "cop", "cop_any", "velocity_limit", "friction")
@@ -122,12 +124,24 @@ class ReducedBSB:
             start += expr.numel()
         g = ca.vertcat(*groups.values())
         objective = -sign * com_vel[0, 0]
-        nlp = {"x": ca.vec(ctrl), "p": ca.vertcat(m_obj, half_bos, sign), "f": objective, "g": g}
+        x, p = ca.vec(ctrl), ca.vertcat(m_obj, half_bos, sign)
+        self._nlp = ca.Function("bsb_reduced_nlp", [x, p], [objective, g], ["x", "p"], ["f", "g"])
         with quiet_stdout():
-            self._sqp = ca.nlpsol("bsb_reduced_sqp", "sqpmethod", nlp, SQP_OPTIONS)
+            template = ca.nlpsol("bsb_reduced_sqp", "sqpmethod", self._nlp, SQP_OPTIONS | FRESH_SQP)
             ipopt = IPOPT_OPTIONS | {"max_iter": self.max_iter, "max_wall_time": self.max_wall_time}
-            self._ipopt = ca.nlpsol("bsb_reduced_ipopt", "ipopt", nlp, {"print_time": False, "ipopt": ipopt})
+            self._ipopt = ca.nlpsol("bsb_reduced_ipopt", "ipopt", self._nlp, {"print_time": False, "ipopt": ipopt})
+        self._sqp_derivatives = {"jac_fg": template.get_function("nlp_jac_fg"),
+                                 "hess_lag": template.get_function("nlp_hess_l")}
+        # The line search's f and g are derived from the oracle on every build: through an MX call of
+        # the SX function that is a wrapper (0.4 ms) rather than a symbolic copy of 680 rows (1.5 ms).
+        xs, ps = ca.MX.sym("x", x.numel()), ca.MX.sym("p", p.numel())
+        self._sqp_oracle = ca.Function("bsb_reduced_nlp_mx", [xs, ps], self._nlp(xs, ps), ["x", "p"], ["f", "g"])
         self._ng = g.numel()
+
+    def _fresh_sqp(self) -> ca.Function:
+        """An SQP solver whose QP solver has solved nothing yet (see FRESH_SQP); call under quiet_stdout."""
+        options = SQP_OPTIONS | FRESH_SQP | self._sqp_derivatives
+        return ca.nlpsol("bsb_reduced_sqp", "sqpmethod", self._sqp_oracle, options)
 
     def _joint_states(self, ctrl, times: np.ndarray):
         """q, qdot, qddot (2 x len(times)) of control points `ctrl` (numeric or symbolic)."""
@@ -178,7 +192,9 @@ class ReducedBSB:
         # Active-set SQP converges in a few iterations from a good guess. IPOPT is the fallback, first
         # from the neighbour's primal point (near the largest feasible mass only a neighbour finds the
         # thin feasible set), then cold from the static guess; infeasible is believed only after both.
-        attempts = [(self._sqp, x0, multipliers)]
+        with quiet_stdout():
+            sqp = self._fresh_sqp()
+        attempts = [(sqp, x0, multipliers)]
         if warm is not None:
             attempts.append((self._ipopt, x0, {}))
         attempts.append((self._ipopt, self.static_guess(q0), {}))
@@ -198,7 +214,7 @@ class ReducedBSB:
             objective=float(out["f"]),
             success=bool(stats["success"]),
             status=str(stats["return_status"]),
-            solver="sqpmethod" if solver is self._sqp else "ipopt",
+            solver="sqpmethod" if solver is sqp else "ipopt",
             iterations=iterations,
             solve_time_s=elapsed,
             params={"torque_ub": torque_ub, "bos": bos, "m_object": m_object, "direction": direction},

@@ -20,6 +20,13 @@ SQP_OPTIONS = {
     "tol_du": 1e-9,
     "max_iter": 15,  # from a neighbour it needs 3 to 6; a long run means IPOPT will do better
 }
+# CasADi's qpOASES interface hot-starts every QP from the one its solver instance solved last, across
+# NLP solves too, and never re-initialises: a solver kept for the life of a process carried the working
+# set (and, after a failed QP, a broken state) from one NLP into the next, and the SQP converged less
+# often with every sweep (issue 18). So each NLP gets an SQP solver of its own, built from derivative
+# functions made once; without the `nlp_grad` function (only needed for parameter multipliers, which
+# nothing reads) the build costs about 1.5 ms.
+FRESH_SQP = {"no_nlp_grad": True, "calc_lam_p": False}
 # IPOPT runs where SQP did not converge, often near the largest feasible mass: expecting infeasibility
 # there makes it detect it in about a third of the iterations, with the same verdicts (measured).
 IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive",
@@ -44,6 +51,6 @@ def settings(mech: ReducedMechanism = ReducedMechanism(), disc: Discretisation =
         "model": "reduced",
         "mechanism": mech.as_dict(),
         "discretisation": asdict(disc),
-        "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter},
+        "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter, "sqp_per_solve": FRESH_SQP},
         "formulation": 1,
     }

@@ -1,0 +1,76 @@
+"""A solve depends only on its own inputs, never on what the process solved before (issue 18).
+
+The server's queue workers live for hours, so a curve solved after many others must take the same
+solver path as in a fresh interpreter: the same solver (SQP or its IPOPT fallback), iterations and
+status at every point. Before the fix, CasADi's qpOASES instance hot-started each NLP's QPs from the
+previous NLP's working set, and a third sweep of one condition fell back to IPOPT at 56 of 77 points.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from bsb_explorer.conditions import Op3Condition
+from bsb_explorer.problems.op3_bsb import solve_op3
+from bsb_explorer.sweeps import sweep_reduced
+
+STEP = 0.1  # kg: a coarser grid than the shipped 0.05 keeps the test short and shows the same effect
+OTHERS = [(2.0, 2.0), (0.3, 1.0), (1.0, 0.5)]
+
+
+def _path(sweep: dict) -> list[tuple]:
+    """What the solver did at each point of a sweep: mass, solver, iterations, status."""
+    return [(p["mass"], p["solver"], p["iterations"], p["status"]) for p in sweep["points"]]
+
+
+def _in_fresh_interpreter(code: str) -> list:
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_a_sweep_repeated_and_after_other_conditions_takes_the_fresh_path():
+    fresh = _in_fresh_interpreter(
+        "import json\nfrom bsb_explorer.sweeps import sweep_reduced\n"
+        f"s = sweep_reduced(1.0, 1.0, mass_step={STEP})\n"
+        "print(json.dumps([(p['mass'], p['solver'], p['iterations'], p['status']) for p in s['points']]))"
+    )
+    fresh = [tuple(p) for p in fresh]
+    first = sweep_reduced(1.0, 1.0, mass_step=STEP)
+    again = sweep_reduced(1.0, 1.0, mass_step=STEP)
+    for torque_scale, bos_scale in OTHERS:
+        sweep_reduced(torque_scale, bos_scale, mass_step=STEP)
+    after_others = sweep_reduced(1.0, 1.0, mass_step=STEP)
+    assert _path(first) == fresh
+    assert _path(again) == fresh
+    assert _path(after_others) == fresh
+    assert [p["velocity"] for p in after_others["points"]] == [p["velocity"] for p in first["points"]]
+
+
+def test_one_reduced_point_is_bitwise_the_same_between_other_solves(reduced):
+    mech = reduced.mech
+    before = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6)
+    warm = reduced.solve(mech.tau_ref, mech.bos_ref, 0.55)
+    from_neighbour = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6, warm=warm)
+    for mass in (0.0, 1.5, 2.4, 3.0):  # 3.0 kg is infeasible at (1, 1): a failed QP along the way
+        reduced.solve(2 * mech.tau_ref, 0.5 * mech.bos_ref, mass, "backward")
+    after = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6)
+    again_from_neighbour = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6, warm=warm)
+    for a, b in ((before, after), (from_neighbour, again_from_neighbour)):
+        assert (a.solver, a.iterations, a.status) == (b.solver, b.iterations, b.status)
+        assert np.array_equal(a.x, b.x)
+
+
+def test_op3_points_cold_and_warm_do_not_depend_on_earlier_solves():
+    a, b = Op3Condition(mass=0.6, hip_height=0.19), Op3Condition(mass=0.65, hip_height=0.19)
+
+    def chain() -> list[tuple]:
+        first = solve_op3(a, keep_multipliers=True)
+        second = solve_op3(b, warm=first)
+        return [(r["status"], r["iterations"], r["velocity"]) for r in (first, second)]
+
+    before = chain()
+    other = solve_op3(Op3Condition(mass=1.2, hip_height=0.12, direction="backward"), keep_multipliers=True)
+    solve_op3(a, warm=other)
+    assert chain() == before
