@@ -194,11 +194,10 @@ def table1(
                                                   "mass_step": mass_step, "disc": asdict(disc)})
              for t, b in TABLE1]
     report = progress or (lambda done, total: None)
-    # Longest first on several processes: a condition's cost grows with its mass range, which scales with
-    # the torque limit, and starting the two 2 tau_ref sweeps first halves the wall time on two processes
-    # (measured). On one, the paper's order: the reduced solver carries state from one solve to the
-    # next, so the order of solves in a process moves results at the solver's tolerance.
-    order = sorted(range(len(tasks)), key=lambda i: -TABLE1[i][0]) if workers > 1 else list(range(len(tasks)))
+    # Longest first: a condition's cost grows with its mass range, which scales with the torque limit, and
+    # starting the two 2 tau_ref sweeps first halves the wall time on two processes (measured). Since every
+    # solve starts a fresh SQP solver (issue 18), the order changes no result.
+    order = sorted(range(len(tasks)), key=lambda i: -TABLE1[i][0])
     finished = []
 
     def done(i: int, row: dict) -> None:
