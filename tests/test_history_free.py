@@ -11,8 +11,10 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from bsb_explorer.conditions import Op3Condition
+from bsb_explorer.problems import lifting
 from bsb_explorer.problems.op3_bsb import solve_op3
 from bsb_explorer.sweeps import sweep_reduced
 
@@ -74,3 +76,15 @@ def test_op3_points_cold_and_warm_do_not_depend_on_earlier_solves():
     other = solve_op3(Op3Condition(mass=1.2, hip_height=0.12, direction="backward"), keep_multipliers=True)
     solve_op3(a, warm=other)
     assert chain() == before
+
+
+@pytest.mark.slow
+def test_a_lifting_task_after_the_others_takes_the_same_path(tmp_path):
+    def hold() -> list:
+        result = lifting.solve_task("hold", 0.6, "bsb", basin_com_x=(0.0, 0.025, 0.05), cache_dir=tmp_path)
+        return [(p["status"], p["iterations"]) for p in result["phases"]] + [result["cost"]]
+
+    first = hold()
+    lifting.solve_task("release", 0.6, "bsb", basin_com_x=(0.0, 0.025, 0.05), cache_dir=tmp_path)
+    lifting.solve_task("hold", 0.6, "cop-margin", basin_com_x=(0.0, 0.025, 0.05), cache_dir=tmp_path)
+    assert hold() == first
