@@ -2,7 +2,8 @@
 environment (nothing from this interpreter's site-packages, dependencies from the package index),
 then `bsb-explorer serve` started from an unrelated folder and asked for what the page and a REST
 user need. Slow (an install of every dependency) and needs the index: `pytest -m install`, which
-.ci/run runs."""
+.ci/run runs. A quick check in the default run catches the commonest cause of a broken wheel, a
+package missing from pyproject's list."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+import tomllib
 from contextlib import closing
 from pathlib import Path
 
@@ -22,8 +24,6 @@ import httpx
 import pytest
 
 from bsb_explorer.livepage import free_port
-
-pytestmark = pytest.mark.install
 
 ROOT = Path(__file__).resolve().parents[1]
 CURVE = {"model": "reduced", "torque_scale": 1, "bos_scale": 1, "direction": "forward"}
@@ -86,6 +86,15 @@ def stop(proc: subprocess.Popen) -> None:
     proc.wait(10)
 
 
+def test_every_package_of_the_source_is_listed_for_the_wheel():
+    # pyproject names the packages (static/ and precomputed/ are mapped in, so no discovery); one left
+    # out installs a package whose imports fail.
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(init.parent.relative_to(ROOT).parts) for init in (ROOT / "bsb_explorer").rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
+
+
+@pytest.mark.install
 def test_the_wheel_installs_into_a_new_venv_and_serves_page_plotly_curve_and_docs(tmp_path):
     env = clean_env(tmp_path)
     src = shutil.copytree(ROOT, tmp_path / "src", ignore=NOT_SOURCES)
