@@ -8,7 +8,8 @@ default, with play / pause / scrub controls in viser's GUI panel.
 
 Scene frame: the URDF's (x forward, y left, z up). The results live in the paper's sagittal plane
 (X forward, Y up), which maps to the scene's x-z plane through `plane_to_scene` (dynamics.plane's
-conversion); OP3 link poses come straight from forward kinematics of the URDF, already in that frame.
+conversion); OP3 link poses come from Pinocchio's forward kinematics of the model built from the URDF
+(the solver's own), already in that frame; only the visuals' shapes are read from the URDF text.
 """
 
 from __future__ import annotations
@@ -144,16 +145,6 @@ class _Visual:
     color: RGB | None
 
 
-@dataclass(frozen=True)
-class _Joint:
-    name: str
-    kind: str
-    parent: str
-    child: str
-    origin: vtf.SE3
-    axis: np.ndarray
-
-
 def _origin(el: ET.Element | None) -> vtf.SE3:
     xyz = np.fromstring(el.get("xyz", "0 0 0"), sep=" ") if el is not None else np.zeros(3)
     rpy = np.fromstring(el.get("rpy", "0 0 0"), sep=" ") if el is not None else np.zeros(3)
@@ -161,73 +152,52 @@ def _origin(el: ET.Element | None) -> vtf.SE3:
     return vtf.SE3.from_rotation_and_translation(rot, xyz.astype(float))
 
 
-@dataclass(frozen=True)
-class UrdfTree:
-    """The kinematic tree and primitive visuals of a URDF (box, cylinder, sphere; meshes are skipped)."""
-
-    root: str
-    joints: tuple[_Joint, ...]  # parents before children
-    visuals: tuple[_Visual, ...]
-
-    @classmethod
-    def parse(cls, text: str) -> UrdfTree:
-        robot = ET.fromstring(text)
-        materials = {m.get("name"): m for m in robot.findall("material")}
-        visuals = []
-        for link in robot.findall("link"):
-            for vis in link.findall("visual"):
-                geom = vis.find("geometry")
-                prim = next(iter(geom)) if geom is not None and len(geom) else None
-                if prim is None or prim.tag not in ("box", "cylinder", "sphere"):
-                    continue
-                if prim.tag == "box":
-                    size = tuple(float(v) for v in prim.get("size", "0 0 0").split())
-                elif prim.tag == "cylinder":
-                    size = (float(prim.get("radius", 0)), float(prim.get("length", 0)))
-                else:
-                    size = (float(prim.get("radius", 0)),)
-                visuals.append(_Visual(link.get("name"), prim.tag, size, _origin(vis.find("origin")),
-                                       _material_color(vis.find("material"), materials)))
-        joints = []
-        for j in robot.findall("joint"):
-            axis = j.find("axis")
-            joints.append(_Joint(
-                j.get("name"), j.get("type"), j.find("parent").get("link"), j.find("child").get("link"),
-                _origin(j.find("origin")),
-                np.fromstring(axis.get("xyz"), sep=" ") if axis is not None else np.array([1.0, 0.0, 0.0]),
-            ))
-        children = {j.child for j in joints}
-        root = next(link.get("name") for link in robot.findall("link") if link.get("name") not in children)
-        by_parent: dict[str, list[_Joint]] = {}
-        for j in joints:
-            by_parent.setdefault(j.parent, []).append(j)
-        ordered, stack = [], [root]
-        while stack:  # parents before children, so a joint's parent pose exists when it is composed
-            for j in by_parent.get(stack.pop(), []):
-                ordered.append(j)
-                stack.append(j.child)
-        return cls(root, tuple(ordered), tuple(visuals))
-
-    def link_poses(self, joint_names: list[str], q: np.ndarray) -> dict[str, vtf.SE3]:
-        """World poses of every link for joint values q (n_frames, len(joint_names)), batched over frames.
-
-        Joints of the tree missing from joint_names stay at zero (a locked elbow, say).
-        """
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        column = {name: i for i, name in enumerate(joint_names)}
-        n = q.shape[0]
-        identity = vtf.SE3.from_rotation_and_translation(vtf.SO3.identity((n,)), np.zeros((n, 3)))
-        poses = {self.root: identity}
-        for j in self.joints:
-            value = q[:, column[j.name]] if j.name in column else np.zeros(n)
-            if j.kind in ("revolute", "continuous"):
-                motion = vtf.SE3.from_rotation_and_translation(vtf.SO3.exp(value[:, None] * j.axis), np.zeros((n, 3)))
-            elif j.kind == "prismatic":
-                motion = vtf.SE3.from_rotation_and_translation(vtf.SO3.identity((n,)), value[:, None] * j.axis)
+def urdf_visuals(text: str) -> tuple[_Visual, ...]:
+    """The primitive visuals of a URDF (box, cylinder, sphere; meshes are skipped), each on its link."""
+    robot = ET.fromstring(text)
+    materials = {m.get("name"): m for m in robot.findall("material")}
+    visuals = []
+    for link in robot.findall("link"):
+        for vis in link.findall("visual"):
+            geom = vis.find("geometry")
+            prim = next(iter(geom)) if geom is not None and len(geom) else None
+            if prim is None or prim.tag not in ("box", "cylinder", "sphere"):
+                continue
+            if prim.tag == "box":
+                size = tuple(float(v) for v in prim.get("size", "0 0 0").split())
+            elif prim.tag == "cylinder":
+                size = (float(prim.get("radius", 0)), float(prim.get("length", 0)))
             else:
-                motion = identity
-            poses[j.child] = poses[j.parent] @ j.origin @ motion
-        return poses
+                size = (float(prim.get("radius", 0)),)
+            visuals.append(_Visual(link.get("name"), prim.tag, size, _origin(vis.find("origin")),
+                                   _material_color(vis.find("material"), materials)))
+    return tuple(visuals)
+
+
+def frame_poses(model: Any, joint_names: list[str], q: np.ndarray) -> dict[str, vtf.SE3]:
+    """World poses of every frame (links, soles, hands) of a Pinocchio model for joint values q
+    (n_frames, len(joint_names)), by Pinocchio's own forward kinematics; joints the names miss stay at
+    their neutral value (a locked elbow, say)."""
+    import pinocchio as pin
+
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    data = model.createData()
+    columns = [(model.joints[model.getJointId(name)].idx_q, i) for i, name in enumerate(joint_names)]
+    rotations = np.empty((model.nframes, q.shape[0], 3, 3))
+    translations = np.empty((model.nframes, q.shape[0], 3))
+    for k, row in enumerate(q):
+        qp = pin.neutral(model)
+        for index, column in columns:
+            qp[index] = row[column]
+        pin.framesForwardKinematics(model, data, qp)
+        for f in range(model.nframes):
+            rotations[f, k], translations[f, k] = data.oMf[f].rotation, data.oMf[f].translation
+    poses = {}
+    for f, frame in enumerate(model.frames):
+        if frame.name not in poses or frame.type == pin.FrameType.BODY:  # a link's frame over a joint's namesake
+            poses[frame.name] = vtf.SE3.from_rotation_and_translation(vtf.SO3.from_matrix(rotations[f]),
+                                                                      translations[f])
+    return poses
 
 
 def _material_color(el: ET.Element | None, materials: dict[str, ET.Element]) -> RGB | None:
@@ -278,11 +248,10 @@ def _urdf_bodies(result: dict, traj: dict, n: int, urdf: str) -> tuple[list[Body
     BoS heel and toe X."""
     from .models import op3  # imported here: only OP3 results need the OP3 model
 
-    tree = UrdfTree.parse(urdf)
     names = list(traj["joint_names"])
-    poses = tree.link_poses(names, _rows(traj["q"], n, len(names)))
+    poses = frame_poses(op3.load_model(urdf), names, _rows(traj["q"], n, len(names)))
     bodies = []
-    for i, vis in enumerate(tree.visuals):
+    for i, vis in enumerate(urdf_visuals(urdf)):
         pose = poses[vis.link] @ vis.origin
         bodies.append(Body(f"{vis.link}/{i}", vis.shape, vis.size, vis.color or COLORS["robot"],
                            pose.translation(), pose.rotation().wxyz))

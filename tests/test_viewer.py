@@ -11,7 +11,7 @@ from fastapi.testclient import TestClient
 from bsb_explorer import engine, viewer
 from bsb_explorer.api.app import create_app
 from bsb_explorer.conditions import ReducedCondition
-from bsb_explorer.models import op3
+from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.models.reduced import ReducedMechanism
 from bsb_explorer.store import Store
 
@@ -81,25 +81,19 @@ def test_frame_at_loops_or_holds_the_end():
     assert viewer.frame_at(anim, 5.0, loop=False) == 8
 
 
-def test_urdf_forward_kinematics_matches_pinocchio():
+def test_the_soles_of_a_solved_pose_lie_flat_where_the_stance_puts_them():
+    """The viewer's kinematics (names -> Pinocchio coordinates) checked against the NLP's stance: an
+    initial pose of the sweep puts both soles flat on the ground at X = 0 and X = sl."""
     urdf = op3.planar_urdf("paper")
-    tree = viewer.UrdfTree.parse(urdf)
-    model = op3.load_model(urdf)
-    data = model.createData()
-    rng = np.random.default_rng(3)
-    names = list(op3.JOINT_NAMES)
-    q = rng.uniform(-0.6, 0.6, size=(4, len(names)))
-    poses = tree.link_poses(names, q)
-    for k in range(q.shape[0]):
-        qp = pin.neutral(model)
-        for name, value in zip(names, q[k]):
-            qp[model.joints[model.getJointId(name)].idx_q] = value
-        pin.framesForwardKinematics(model, data, qp)
-        for link in ("body_link", "l_shank_link", "r_foot_link", "r_hand", "l_sole"):
-            frame = data.oMf[model.getFrameId(link)]
-            assert np.allclose(poses[link].translation()[k], frame.translation, atol=1e-12), link
-            assert np.allclose(poses[link].rotation().as_matrix()[k], frame.rotation, atol=1e-12), link
-    assert {v.shape for v in tree.visuals} <= {"box", "cylinder", "sphere"} and len(tree.visuals) >= 9
+    step = 0.5 * op3.FOOT_LENGTH
+    pose = op3_pose.initial_pose(0.15, step, 0.6)
+    poses = viewer.frame_poses(op3.load_model(urdf), pose["joint_names"], np.asarray([pose["q"]]))
+    for side, x in zip(op3_pose.STANCE_ORDER, op3_pose.sole_positions(step)):
+        sole = poses[op3.SOLE_FRAMES[side]]
+        assert np.allclose(sole.translation()[0], [x, sole.translation()[0][1], 0.0], atol=1e-9), side
+        assert np.allclose(sole.rotation().as_matrix()[0], np.eye(3), atol=1e-9), side  # flat
+    visuals = viewer.urdf_visuals(urdf)
+    assert {v.shape for v in visuals} <= {"box", "cylinder", "sphere"} and len(visuals) >= 9
 
 
 def _op3_result(mass: float, step: float) -> dict:
@@ -121,7 +115,7 @@ def test_op3_object_sits_between_the_hands_and_cops_on_their_soles():
     result = _op3_result(0.6, 0.0)
     anim = viewer.animation_from_result(result, urdf)
     names = list(op3.JOINT_NAMES)
-    poses = viewer.UrdfTree.parse(urdf).link_poses(names, np.asarray(result["trajectory"]["q"]))
+    poses = viewer.frame_poses(op3.load_model(urdf), names, np.asarray(result["trajectory"]["q"]))
     hands = np.mean([poses[h].translation() for h in op3.HAND_FRAMES], axis=0)
     assert np.allclose(anim.body("object").position, hands)
     for k, side in enumerate(("r", "l")):
