@@ -59,6 +59,9 @@ class Family:
     """The module of its read routes (a FastAPI `router`), included by the app."""
     cli_solve: bool = False
     """Whether `bsb-explorer solve` offers it (its fields become --flags)."""
+    constants: Callable[[], dict[str, float]] | None = None
+    """The physical constants a client draws its results with (limits, lengths, gravity), pure data:
+    `/api/models` serves them, so the page repeats none."""
 
     def parse(self, fields: dict) -> Condition:
         """`fields` (with or without "model") validated as a condition of this family."""

@@ -8,11 +8,13 @@
 "use strict";
 
 // Physical constants of the paper (Sec. 3.1, 4.1, 4.2) used to draw bounds and normalise limits.
-const G = 9.8062;
-const TAU_REF = 3.56; // N m, servo stall torque
-const BOS_REF = 0.127; // m, the OP3 foot length fl
-const FOOT_LENGTH = BOS_REF;
-const LIFT_HIP = 0.19; // m, hip height of the lifting tasks' standing pose (paper Sec. 8)
+// The physical constants come from /api/models (`loadCatalogue`), so the page repeats none of the models'.
+let G; // m/s^2
+let TAU_REF; // N m, servo stall torque
+let BOS_REF; // m, the reduced mechanism's reference BoS
+let FOOT_LENGTH; // m, the OP3 foot length fl
+let QDOT_MAX; // rad/s, the reduced mechanism's joint speed limit (servo no-load speed)
+let LIFT_HIP; // m, hip height of the lifting tasks' standing pose (paper Sec. 8)
 
 const PARAMS = ["mass", "torque_scale", "bos_scale", "step_length", "hip_height", "direction", "com_y",
   "family", "cop_margin"];
@@ -161,6 +163,10 @@ async function loadCatalogue(fresh = false) {
   const [models, summary, health] = await Promise.all([getJSON("/api/models", {}, { fresh }),
     getJSON("/api/summary", {}, { fresh }), getJSON("/api/health", {}, { fresh })]);
   for (const m of models.models) catalogue.models[m.name] = m.parameters;
+  const constants = Object.fromEntries(models.models.map((m) => [m.name, m.constants]));
+  ({ gravity: G, tau_ref: TAU_REF, bos_ref: BOS_REF, qdot_max: QDOT_MAX } = constants.reduced);
+  FOOT_LENGTH = constants.op3.foot_length;
+  LIFT_HIP = constants.lifting.stand_hip_height;
   catalogue.reduced.clear();
   catalogue.op3.clear();
   for (const row of summary.rows) {
@@ -575,7 +581,7 @@ function motion(d) {
   }
   if (tr.qdot) {
     names.forEach((n, j) => traces.push({ type: "scatter", mode: "lines", name: `q̇<sub>${j + 1}</sub> / q̇<sub>max</sub>`,
-      x: tr.t, y: tr.qdot.map((row) => row[j] / 4.82), line: { dash: "dot", width: 1.2 },
+      x: tr.t, y: tr.qdot.map((row) => row[j] / QDOT_MAX), line: { dash: "dot", width: 1.2 },
       hovertemplate: `t %{x:.3f} s<br>speed ${n} %{y:.2f} of the limit<extra></extra>` }));
   }
   const limit = (y) => ({ type: "line", xref: "paper", x0: 0, x1: 1, y0: y, y1: y, line: { color: "#b31d28", width: 1, dash: "dot" } });

@@ -12,6 +12,8 @@ with warnings.catch_warnings():  # starlette's TestClient warns about its httpx 
 from bsb_explorer import engine
 from bsb_explorer.api.app import create_app
 from bsb_explorer.conditions import ReducedCondition
+from bsb_explorer.models import op3
+from bsb_explorer.models.reduced import ReducedMechanism
 
 CURVE = {"torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
 SUMMARY = {"transition_mass": 0.3, "analytic_transition_mass": 0.31, "critical_mass": 0.5,
@@ -46,6 +48,9 @@ def test_health_and_models(client):
     health = client.get("/api/health").json()
     assert health["status"] == "ok" and health["results"] == 3 and health["jobs"]["queued"] == 0
     models = {m["name"]: m for m in client.get("/api/models").json()["models"]}
+    # the page draws with these instead of its own copies
+    assert models["reduced"]["constants"]["tau_ref"] == ReducedMechanism().tau_ref
+    assert models["op3"]["constants"]["foot_length"] == op3.FOOT_LENGTH
     assert set(models) == {"reduced", "op3", "lifting"} and models["reduced"]["available"]
     torque = models["reduced"]["parameters"]["torque_scale"]
     assert (torque["min"], torque["max"], torque["default"], torque["step"]) == (0.1, 3.0, 1.0, 0.1)

@@ -59,7 +59,8 @@ def _model_info(store: Store, name: str) -> dict:
         field: _parameter(info, family.suite.get(field), MASS_STEP if field == "mass" else None)
         for field, info in family.condition.model_fields.items() if field != "model"
     }
-    return {"name": name, "available": store.available(name), "parameters": parameters}
+    return {"name": name, "available": store.available(name), "parameters": parameters,
+            "constants": family.constants() if family.constants else {}}
 
 
 @router.get("/models", response_model=Models)

@@ -254,6 +254,7 @@ class ModelInfo(BaseModel):
     name: str
     available: bool = Field(description="whether this build can solve it")
     parameters: dict[str, Parameter]
+    constants: dict[str, float] = Field(description="physical constants its results are drawn with")
 
 
 class Models(BaseModel):

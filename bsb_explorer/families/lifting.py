@@ -6,6 +6,13 @@ from ..conditions import LiftingCondition
 from ..family import Family
 from ..problems import lifting_settings
 
+
+def constants() -> dict[str, float]:
+    """Where the tasks stand and squat (paper Sec. 8)."""
+    return {"stand_hip_height": lifting_settings.STAND_HIP_HEIGHT,
+            "squat_hip_height": lifting_settings.SQUAT_HIP_HEIGHT}
+
+
 FAMILY = Family(
     name="lifting",
     condition=LiftingCondition,
@@ -17,4 +24,5 @@ FAMILY = Family(
     chains="bsb_explorer.sweeps_op3:basin_suite",
     inputs="bsb_explorer.sweeps_op3:lifting_inputs",
     routes="bsb_explorer.api.routes_lifting",
+    constants=constants,
 )

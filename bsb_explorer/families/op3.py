@@ -5,7 +5,16 @@ from __future__ import annotations
 
 from ..conditions import Op3Condition
 from ..family import Family
+from ..models import op3
 from ..problems import op3_settings
+
+
+def constants() -> dict[str, float]:
+    """The OP3's servo limits, sole and friction (paper Sec. 4.1) and gravity."""
+    return {"gravity": op3.GRAVITY, "foot_length": op3.FOOT_LENGTH, "sole_toe": op3.SOLE_TOE,
+            "sole_heel": op3.SOLE_HEEL, "torque_limit": op3.TORQUE_LIMIT, "speed_limit": op3.SPEED_LIMIT,
+            "mu": op3.MU}
+
 
 FAMILY = Family(
     name="op3",
@@ -21,4 +30,5 @@ FAMILY = Family(
     chains="bsb_explorer.sweeps_op3:basin_suite",
     routes="bsb_explorer.api.routes_op3",
     cli_solve=True,
+    constants=constants,
 )

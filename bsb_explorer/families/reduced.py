@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from ..conditions import ReducedCondition
 from ..family import Family, steps
+from ..models.reduced import GRAVITY, ReducedMechanism
 from ..problems import reduced_settings
+
+
+def constants() -> dict[str, float]:
+    """The paper's mechanism (Sec. 4.2) and gravity."""
+    return {"gravity": GRAVITY, **ReducedMechanism().as_dict()}
+
 
 FAMILY = Family(
     name="reduced",
@@ -18,4 +25,5 @@ FAMILY = Family(
            "direction": ["forward", "backward"]},
     routes="bsb_explorer.api.routes_reduced",
     cli_solve=True,
+    constants=constants,
 )
