@@ -36,13 +36,19 @@ def test_every_revolute_joint_uses_one_pitch_convention(urdf):
             assert axis == plane.PITCH_AXIS_URDF
 
 
-def test_actuated_joints_carry_servo_and_chosen_limits(urdf):
-    joints = {j.get("name"): j for j in ET.fromstring(urdf[1]).iter("joint")}
+def test_actuated_joints_carry_the_papers_servo_limits_as_pinocchio_reads_them(urdf):
+    """The servo's stall torque and no-load speed are the paper's (Sec. 4.1: 3.56 N m, 4.82 rad/s), and
+    Pinocchio's reading of the URDF's limits puts the flexion sides where the sweep's poses need them."""
+    model = op3.load_model(urdf[1])
     for name in op3.ACTUATED_JOINTS:
-        limit = joints[name].find("limit")
-        assert float(limit.get("effort")) == op3.TORQUE_LIMIT
-        assert float(limit.get("velocity")) == op3.SPEED_LIMIT
-        assert (float(limit.get("lower")), float(limit.get("upper"))) == pytest.approx(op3.JOINT_LIMITS[name])
+        j = model.getJointId(name)
+        iv, iq = model.joints[j].idx_v, model.joints[j].idx_q
+        assert model.effortLimit[iv] == 3.56 and model.velocityLimit[iv] == 4.82, name
+        assert model.lowerPositionLimit[iq] < model.upperPositionLimit[iq], name
+    hip, knee, ankle = (model.getJointId(n) for n in op3.LEGS["r"])
+    assert model.upperPositionLimit[model.joints[hip].idx_q] > 2.0  # hip flexion of the 0.12 m squat (1.76 rad)
+    assert model.lowerPositionLimit[model.joints[knee].idx_q] < -2.3  # knee flexion 2.30 rad
+    assert model.upperPositionLimit[model.joints[ankle].idx_q] > 1.41  # ankle dorsiflexion 1.41 rad
 
 
 def test_visuals_are_primitives_only(urdf):
