@@ -100,12 +100,13 @@ def serve(host: str = "127.0.0.1", port: int = 8000, viewer_port: int | None = 8
     if token_file is not None:
         token = read_token_file(token_file)
     path = prepare_db(db)
+    token = write_token(host, token)
     viewer = None
     if viewer_port is not None:
         from .viewer import Viewer  # viser: only when the 3D view is wanted
 
-        viewer = Viewer(host=host, port=viewer_port)
-    app = create_app(path, workers, dask_scheduler, write_token(host, token), viewer,
+        viewer = Viewer(host=host, port=viewer_port, token=token)  # the view is as private as writes
+    app = create_app(path, workers, dask_scheduler, token, viewer,
                      allowed_hosts=allowed_hosts(host, extra_hosts))
     print(f"bsb-explorer: http://{host}:{port}/  (database {path})", file=sys.stderr)
     try:

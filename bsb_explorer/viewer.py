@@ -2,9 +2,9 @@
 
 Two layers. `animation_from_result` is a pure function from a result dict (docs/CONTRACTS.md) to an
 `Animation`: every drawn body with its world pose at every trajectory sample, plus contact-force
-arrows and the base of support. `Viewer` owns a `viser.ViserServer` on its own port and only plays an
-`Animation`: it adds one scene node per body and moves them from a background thread, looping by
-default, with play / pause / scrub controls in viser's GUI panel.
+arrows and the base of support. `Viewer` owns a `viser.ViserServer` on its own port and only plays
+animations: each connected browser has a view of its own (its scene nodes and its play / pause /
+scrub controls), moved from one background thread, looping by default.
 
 Scene frame: the URDF's (x forward, y left, z up). The results live in the paper's sagittal plane
 (X forward, Y up), which maps to the scene's x-z plane through `plane_to_scene` (dynamics.plane's
@@ -14,11 +14,16 @@ conversion); OP3 link poses come from Pinocchio's forward kinematics of the mode
 
 from __future__ import annotations
 
+import asyncio
+import re
+import secrets
 import threading
 import time
 import xml.etree.ElementTree as ET
+from collections import OrderedDict
 from dataclasses import dataclass, replace
 from typing import Any, Literal
+from urllib.parse import parse_qsl
 
 import numpy as np
 import viser
@@ -334,47 +339,29 @@ def frame_at(anim: Animation, elapsed: float, loop: bool = True) -> int:
 
 
 # --- the viser server -----------------------------------------------------------------------------
-class Viewer:
-    """A viser server on its own port that draws and plays the selected result.
+VIEW_KEY = re.compile(r"^[A-Za-z0-9_-]{16,64}$")
+VIEW_PATH = "/view/"  # a page's viser client connects to ws://host:port/view/<its key>[?token=...]
+MAX_REMEMBERED_VIEWS = 256  # selections kept for views whose frame is not connected (yet, or any more)
 
-    Thread-safe: `show` may be called from the API's threads while the player thread runs.
+
+class _View:
+    """One viser client's own view: its scene nodes, its player controls, its motion and clock.
+
+    Everything is drawn through `client.scene` / `client.gui`, which only that browser sees and
+    only it can operate, so a page's selection and its play / pause / speed drive its view alone.
+    Callers hold the viewer's lock.
     """
 
-    FPS = 30.0
-
-    def __init__(self, host: str = "127.0.0.1", port: int = 8081) -> None:
-        """Start the viser server on `host`:`port` and the player thread."""
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
-        self.server.gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
-        # A small floating panel in the top-right corner leaves the embedded frame to the robot.
-        self.server.gui.main_panel.float(x=-6, y=6, width=230)
-        self.server.scene.set_up_direction("+z")
-        self.server.scene.add_grid("/ground", width=0.8, height=0.5, cell_size=0.05, section_size=0.25,
-                                   cell_color=(225, 228, 232), section_color=(190, 195, 202), plane="xy")
-        self._urdfs: dict[str, str] = {}  # OP3 description (condition's masses) -> URDF text
-        # Re-entrant: setting a GUI value runs its callbacks at once, in the thread that holds the lock.
-        self._lock = threading.RLock()
+    def __init__(self, client: Any, lock: threading.RLock) -> None:
+        self.client = client
+        self._lock = lock
         self._anim: Animation | None = None
-        self._handles: dict[str, Any] = {}  # viser scene handles by body name
+        self._handles: dict[str, Any] = {}  # scene handles by body name
         self._arrows: Any = None
         self.selected: dict | None = None
         self._clock = 0.0  # seconds into the animation
         self._frame: int | None = None  # the sample drawn last, None when the scene was rebuilt
-        self._build_gui()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._play_loop, name="viser-player", daemon=True)
-        self._thread.start()
-
-    @property
-    def port(self) -> int:
-        return self.server.get_port()
-
-    @property
-    def url(self) -> str:
-        return f"http://{self.server.get_host()}:{self.port}"
-
-    def _build_gui(self) -> None:
-        gui = self.server.gui
+        gui = client.gui
         self._title = gui.add_markdown("*Select a BSB point on the page to see its motion.*")
         self._playing = gui.add_checkbox("Playing", initial_value=True, hint="play / pause")
         self._loop = gui.add_checkbox("Loop", initial_value=True)
@@ -387,7 +374,7 @@ class Viewer:
             if event.client is not None:
                 with self._lock:
                     self._clock = float(self._time.value)
-                    self._draw_frame_locked()
+                    self._draw_frame()
 
         @self._playing.on_update
         def _replay(event: viser.GuiEvent) -> None:
@@ -397,42 +384,30 @@ class Viewer:
                     if self._anim is not None and self._clock >= float(self._anim.t[-1] - self._anim.t[0]):
                         self._clock = 0.0
 
-    def _urdf(self, masses: str) -> str:
-        if masses not in self._urdfs:
-            from .models import op3_files
-
-            self._urdfs[masses] = op3_files.urdf(masses)
-        return self._urdfs[masses]
-
-    def show(self, result: dict) -> Animation:
-        """Replace the scene by `result`'s motion and play it from the start."""
-        urdf = None if result["model"] == "reduced" else self._urdf(result["condition"].get("masses", "paper"))
-        anim = animation_from_result(result, urdf)
-        with self._lock, self.server.atomic():
+    def show(self, anim: Animation, selected: dict) -> None:
+        """Replace this view's motion by `anim` and play it from the start."""
+        scene = self.client.scene
+        with self.client.atomic():
             for handle in self._handles.values():
                 handle.remove()
             if self._arrows is not None:
                 self._arrows.remove()
             self._handles = {b.name: self._add_body(b) for b in anim.bodies}
-            self._arrows = self.server.scene.add_arrows(
+            self._arrows = scene.add_arrows(
                 "/forces", anim.arrows[0] if anim.arrows.shape[1] else np.zeros((0, 2, 3)), COLORS["force"],
                 shaft_radius=0.003, head_radius=0.008, head_length=0.015)
             # The BoS is drawn as a strip on the ground just in front of the feet, so they don't hide it.
-            self._handles["/bos"] = self.server.scene.add_line_segments(
+            self._handles["/bos"] = scene.add_line_segments(
                 "/bos", anim.bos[None] + [0.0, -0.035, 0.001], COLORS["bos"], thickness=0.008)
             self._anim, self._clock, self._frame = anim, 0.0, None
-            position, look_at = anim.camera()
-            self.server.initial_camera.position, self.server.initial_camera.look_at = position, look_at
-            for client in self.server.get_clients().values():
-                client.camera.position, client.camera.look_at = position, look_at
-            self.selected = {"model": result["model"], "condition": result["condition"]}
+            self.client.camera.position, self.client.camera.look_at = anim.camera()
+            self.selected = selected
             self._title.content = f"**{anim.title}**"
             self._time.max = max(float(anim.t[-1] - anim.t[0]), 0.01)
-            self._draw_frame_locked()
-        return anim
+            self._draw_frame()
 
     def _add_body(self, body: Body) -> Any:
-        scene, name = self.server.scene, f"/motion/{body.name}"
+        scene, name = self.client.scene, f"/motion/{body.name}"
         pose = {"position": body.position[0], "wxyz": body.wxyz[0]}
         if body.shape == "box":
             return scene.add_box(name, color=body.color, dimensions=body.size, **pose)
@@ -440,7 +415,7 @@ class Viewer:
             return scene.add_cylinder(name, radius=body.size[0], height=body.size[1], color=body.color, **pose)
         return scene.add_icosphere(name, radius=body.size[0], color=body.color, subdivisions=2, **pose)
 
-    def _draw_frame_locked(self) -> None:
+    def _draw_frame(self) -> None:
         anim = self._anim
         if anim is None:
             return
@@ -450,7 +425,7 @@ class Viewer:
         if i == self._frame:
             return
         self._frame = i
-        with self.server.atomic():
+        with self.client.atomic():
             for body in anim.bodies:
                 if not body.static:
                     handle = self._handles[body.name]
@@ -461,20 +436,136 @@ class Viewer:
                 self._arrows.points = anim.arrows[i]
             self._time.value = round(float(anim.t[i] - anim.t[0]), 2)
 
+    def tick(self, seconds: float) -> None:
+        """Advance the clock by `seconds` of wall time (at this view's speed) and draw."""
+        if self._anim is None or not self._playing.value:
+            return
+        duration = float(self._anim.t[-1] - self._anim.t[0])
+        self._clock += seconds * float(self._speed.value)
+        if self._clock > duration:
+            # Past the end: wrap when looping, otherwise hold the last frame and pause.
+            self._clock = self._clock % duration if self._loop.value and duration > 0 else duration
+            if not self._loop.value:
+                self._playing.value = False
+        self._draw_frame()
+
+
+class Viewer:
+    """A viser server on its own port; each connected browser gets a view of its own (`_View`).
+
+    A page connects its frame's viser client to ws://host:port/view/<key> with a random key of its
+    own and names that key when it selects a motion (`show(result, view=key)`), so it drives only
+    its own frame. With a `token`, a client must connect with `?token=<token>` (the write token: off
+    loopback the view is as private as writes), else it is disconnected before anything is drawn.
+    Thread-safe: `show` may be called from the API's threads while the player thread runs.
+    """
+
+    FPS = 30.0
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8081, token: str | None = None) -> None:
+        """Start the viser server on `host`:`port` and the player thread."""
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.token = token
+        self.server.gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
+        # A small floating panel in the top-right corner leaves the embedded frame to the robot.
+        self.server.gui.main_panel.float(x=-6, y=6, width=230)
+        self.server.scene.set_up_direction("+z")
+        # Only the ground is drawn for everyone: it holds nothing a client could change.
+        self.server.scene.add_grid("/ground", width=0.8, height=0.5, cell_size=0.05, section_size=0.25,
+                                   cell_color=(225, 228, 232), section_color=(190, 195, 202), plane="xy")
+        self._urdfs: dict[str, str] = {}  # OP3 description (condition's masses) -> URDF text
+        # Re-entrant: setting a GUI value runs its callbacks at once, in the thread that holds the lock.
+        self._lock = threading.RLock()
+        self._views: dict[int, tuple[str | None, _View]] = {}  # viser client id -> (view key, view)
+        # The last motion selected for each view key, shown to a frame that connects later (a reload).
+        self._chosen: OrderedDict[str | None, tuple[Animation, dict]] = OrderedDict()
+        self.selected: dict | None = None  # the last selection of any view (for logs and tests)
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._play_loop, name="viser-player", daemon=True)
+        self._thread.start()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.server.get_host()}:{self.port}"
+
+    def _request_path(self, client: Any) -> str:
+        # viser keeps the websocket connections privately; the request path is the only place a
+        # client says which page it belongs to.
+        connection = self.server._websock_server._live_connections.get(client.client_id)
+        return getattr(getattr(connection, "request", None), "path", "") or ""
+
+    def _connect(self, client: Any) -> None:
+        path, _, query = self._request_path(client).partition("?")
+        if self.token is not None:
+            given = dict(parse_qsl(query)).get("token", "")
+            if not secrets.compare_digest(given.encode(), self.token.encode()):
+                self._refuse(client)
+                return
+        key = path[len(VIEW_PATH):] if path.startswith(VIEW_PATH) else None
+        key = key if key is not None and VIEW_KEY.match(key) else None
+        with self._lock:
+            view = _View(client, self._lock)
+            self._views[client.client_id] = (key, view)
+            if (chosen := self._chosen.get(key)) is not None:
+                view.show(*chosen)
+
+    def _refuse(self, client: Any) -> None:
+        connection = self.server._websock_server._live_connections.get(client.client_id)
+        loop = self.server._websock_server._background_event_loop
+        if connection is not None and loop is not None:
+            asyncio.run_coroutine_threadsafe(connection.close(4401, "the viewer needs the token"), loop)
+
+    def _disconnect(self, client: Any) -> None:
+        with self._lock:
+            self._views.pop(client.client_id, None)
+
+    def _urdf(self, masses: str) -> str:
+        if masses not in self._urdfs:
+            from .models import op3_files
+
+            self._urdfs[masses] = op3_files.urdf(masses)
+        return self._urdfs[masses]
+
+    def views(self, view: str | None = None) -> list[_View]:
+        """The connected views of key `view` (None: the frames that connected without a key)."""
+        with self._lock:
+            return [v for key, v in self._views.values() if key == view]
+
+    def selected_for(self, view: str | None) -> dict | None:
+        """{model, condition} of the motion view `view` shows, or None."""
+        with self._lock:
+            chosen = self._chosen.get(view)
+            return None if chosen is None else chosen[1]
+
+    def show(self, result: dict, view: str | None = None) -> Animation:
+        """Show `result`'s motion in the frames of view key `view`, playing it from the start (and in
+        any frame that connects with that key later)."""
+        urdf = None if result["model"] == "reduced" else self._urdf(result["condition"].get("masses", "paper"))
+        anim = animation_from_result(result, urdf)
+        selected = {"model": result["model"], "condition": result["condition"]}
+        with self._lock:
+            self._chosen[view] = (anim, selected)
+            self._chosen.move_to_end(view)
+            while len(self._chosen) > MAX_REMEMBERED_VIEWS:
+                self._chosen.popitem(last=False)
+            self.selected = selected
+            for v in self.views(view):
+                v.show(anim, selected)
+        return anim
+
     def _play_loop(self) -> None:
         last = time.perf_counter()
         while not self._stop.wait(1.0 / self.FPS):
             now = time.perf_counter()
             with self._lock:
-                if self._anim is not None and self._playing.value:
-                    duration = float(self._anim.t[-1] - self._anim.t[0])
-                    self._clock += (now - last) * float(self._speed.value)
-                    if self._clock > duration:
-                        # Past the end: wrap when looping, otherwise hold the last frame and pause.
-                        self._clock = self._clock % duration if self._loop.value and duration > 0 else duration
-                        if not self._loop.value:
-                            self._playing.value = False
-                    self._draw_frame_locked()
+                for _, view in list(self._views.values()):
+                    view.tick(now - last)
             last = now
 
     def close(self) -> None:

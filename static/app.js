@@ -1141,7 +1141,7 @@ let viewerMayLoad = false;
 async function selectMotion(model, condition) {
   if (!viewerInfo) return;
   try {
-    const r = await postJSON("/api/viewer/select", { model, condition });
+    const r = await postJSON(`/api/viewer/select?view=${VIEW_KEY}`, { model, condition });
     const c = r.selected?.condition ?? condition;
     $("viewer_selected").textContent = {
       reduced: () => `· reduced, τ ${fmt(c.torque_scale)}, BoS ${fmt(c.bos_scale)}, ${fmt(c.mass)} kg, ${c.direction}`,
@@ -1164,8 +1164,18 @@ async function setupViewer() {
   viewerInfo = info?.port ? info : null;
 }
 
-/** The viser server runs on its own port of the same host the page came from. */
-const viewerUrl = () => `${location.protocol}//${location.hostname}:${viewerInfo.port}/`;
+/* This page's own 3D view: its frame connects to the viewer under a random key, and the page's
+ * selections name that key, so other pages' selections and players never move this one. */
+const VIEW_KEY = Array.from(crypto.getRandomValues(new Uint8Array(18)),
+  (b) => "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_"[b % 64]).join("");
+
+/** The viser server runs on its own port of the same host the page came from; its websocket URL
+ * carries the view key (and the token, which the viewer wants wherever writes do). */
+const viewerUrl = () => {
+  const ws = `${location.protocol === "https:" ? "wss" : "ws"}://${location.hostname}:${viewerInfo.port}`
+    + `/view/${VIEW_KEY}${TOKEN ? `?token=${encodeURIComponent(TOKEN)}` : ""}`;
+  return `${location.protocol}//${location.hostname}:${viewerInfo.port}/?websocket=${encodeURIComponent(ws)}`;
+};
 
 /* ---------------------------------------------------------------- interaction */
 function setInputs(values) {

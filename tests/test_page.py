@@ -96,7 +96,9 @@ def test_every_stored_panel_is_drawn_with_labelled_axes(page):
         assert "(" in title and ")" in title
     # Critical (circle) and transition (square) markers on Fig. 4.
     assert trace(page, "fig4_torque", "critical")["x"] and trace(page, "fig4_torque", "transition")["x"]
-    assert page.get_attribute("#viewer_frame", "src").endswith(f":{livepage_viewer_port(page)}/")
+    # The frame connects under this page's own view key (its selections drive that view only).
+    src = page.get_attribute("#viewer_frame", "src")
+    assert src.startswith(f"http://127.0.0.1:{livepage_viewer_port(page)}/?websocket=") and "%2Fview%2F" in src
 
 
 def livepage_viewer_port(page) -> int:
@@ -118,10 +120,11 @@ def test_mass_slider_moves_the_marker_and_the_plotted_motion(page, live, browser
     assert page.evaluate("document.getElementById('motion').data[0].y.slice()") != motion
     assert undrawn_traces(page) == {}
     page.wait_for_url("**mass=0.8**", timeout=5_000)
-    # Releasing the slider selects that motion in the 3D view.
+    # Releasing the slider selects that motion in this page's own 3D view (its frame's view key).
+    key = page.evaluate("VIEW_KEY")
     deadline = time.monotonic() + 10
-    while (live.viewer.selected or {}).get("condition", {}).get("mass") != pytest.approx(0.8):
-        assert time.monotonic() < deadline, live.viewer.selected
+    while (live.viewer.selected_for(key) or {}).get("condition", {}).get("mass") != pytest.approx(0.8):
+        assert time.monotonic() < deadline, live.viewer.selected_for(key)
         time.sleep(0.1)
     # The URL reproduces the view in a new page.
     other, errors = livepage.open_page(browser, page.url)
@@ -170,8 +173,8 @@ def test_viewer_frame_has_a_renderer_process_of_its_own(page, live, browser):
         targets = cdp.send("Target.getTargets")["targetInfos"]
     finally:
         cdp.detach()
-    viewer = f":{live.viewer.port}/"
-    assert [t["type"] for t in targets if t["url"].endswith(viewer)] == ["iframe"], targets
+    viewer = f":{live.viewer.port}/?websocket="  # the frame's URL names its view's websocket
+    assert [t["type"] for t in targets if viewer in t["url"]] == ["iframe"], targets
 
 
 def test_an_unstored_condition_is_queued_and_drawn_when_solved(page):

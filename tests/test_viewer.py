@@ -1,8 +1,10 @@
 """The 3D view: results -> per-frame transforms (pure), the viser player, and the viewer routes."""
 
 import socket
+import threading
 import time
 
+import msgspec
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -142,28 +144,93 @@ def test_unloaded_op3_draws_no_object():
     assert anim.bos[1, 0] == pytest.approx(0.0635 + op3.SOLE_TOE)
 
 
-def test_viewer_plays_a_selected_motion_and_loops(reduced_result):
+class ViserClient:
+    """A bare websocket client of the viewer, as a page's frame connects it (ws://host:port/view/<key>);
+    it drains what the server sends, so the server never waits on it."""
+
+    def __init__(self, port: int, path: str) -> None:
+        import viser
+        from websockets.sync.client import connect
+
+        self.conn = connect(f"ws://127.0.0.1:{port}{path}", subprotocols=[f"viser-v{viser.__version__}"],
+                            max_size=None)
+        # viser counts a client as connected once it reports its camera, as a browser does at once.
+        self.conn.send(msgspec.msgpack.encode({
+            "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (0.0, -1.0, 0.3),
+            "fov": 1.0, "near": 0.01, "far": 100.0, "image_height": 600, "image_width": 800,
+            "look_at": (0.0, 0.0, 0.1), "up_direction": (0.0, 0.0, 1.0)}))
+        self.closed = threading.Event()
+        threading.Thread(target=self._drain, daemon=True).start()
+
+    def _drain(self) -> None:
+        try:
+            while True:
+                self.conn.recv()
+        except Exception:
+            self.closed.set()
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def connected(v: viewer.Viewer, key: str | None, n: int = 1) -> list:
+    deadline = time.monotonic() + 10
+    while len(views := v.views(key)) < n:
+        assert time.monotonic() < deadline, "the client did not connect"
+        time.sleep(0.02)
+    return views
+
+
+KEY_A, KEY_B = "a" * 24, "b" * 24
+
+
+def test_each_page_view_plays_its_own_selection_and_loops(reduced_result):
     v = viewer.Viewer(port=free_port())
+    a, b = ViserClient(v.port, f"/view/{KEY_A}"), ViserClient(v.port, f"/view/{KEY_B}")
     try:
-        assert v.selected is None
-        anim = v.show(reduced_result)
-        assert v.selected == {"model": "reduced", "condition": reduced_result["condition"]}
-        assert set(v._handles) >= {b.name for b in anim.bodies}
-        start = v._clock
+        (view_a,), (view_b,) = connected(v, KEY_A), connected(v, KEY_B)
+        assert view_a.selected is None
+        anim = v.show(reduced_result, view=KEY_A)
+        assert view_a.selected == {"model": "reduced", "condition": reduced_result["condition"]}
+        assert view_b.selected is None and v.selected_for(KEY_B) is None  # the other page's view is untouched
+        assert set(view_a._handles) >= {b.name for b in anim.bodies} and not view_b._handles
+        start = view_a._clock
         time.sleep(0.3)
-        assert v._clock != start  # the player thread advances while playing
-        v._playing.value = False
-        paused = v._clock
+        assert view_a._clock != start  # the player thread advances while playing
+        v.show(reduced_result, view=KEY_B)
+        view_a._playing.value = False  # one page pauses: the other plays on
+        paused, other = view_a._clock, view_b._clock
         time.sleep(0.2)
-        assert v._clock == paused
+        assert view_a._clock == paused and view_b._clock != other
         # Without looping the motion stops on its last frame.
-        v._loop.value = False
-        v._clock = 10.0
-        v._playing.value = True
+        view_a._loop.value = False
+        view_a._clock = 10.0
+        view_a._playing.value = True
         time.sleep(0.3)
-        assert not v._playing.value and v._clock == pytest.approx(anim.t[-1] - anim.t[0])
-        assert v._handles["m2"].position == pytest.approx(anim.body("m2").position[-1])
+        assert not view_a._playing.value and view_a._clock == pytest.approx(anim.t[-1] - anim.t[0])
+        assert view_a._handles["m2"].position == pytest.approx(anim.body("m2").position[-1])
+        # A frame that connects later with a key (a reload) gets that key's motion at once.
+        again = ViserClient(v.port, f"/view/{KEY_A}")
+        assert connected(v, KEY_A, 2)[1].selected == view_a.selected
+        again.close()
     finally:
+        a.close()
+        b.close()
+        v.close()
+
+
+def test_with_a_token_a_frame_without_it_is_refused(reduced_result):
+    v = viewer.Viewer(port=free_port(), token="view-token-123")
+    stranger = ViserClient(v.port, f"/view/{KEY_A}")
+    page = ViserClient(v.port, f"/view/{KEY_B}?token=view-token-123")
+    try:
+        connected(v, KEY_B)
+        assert stranger.closed.wait(10) and v.views(KEY_A) == []
+        v.show(reduced_result, view=KEY_B)
+        assert v.views(KEY_B)[0].selected is not None
+    finally:
+        stranger.close()
+        page.close()
         v.close()
 
 
@@ -173,12 +240,15 @@ class RecordingViewer:
     url, port = "http://127.0.0.1:9", 9
 
     def __init__(self) -> None:
-        self.selected = None
+        self.views: dict[str | None, dict] = {}
         self.shown: list[dict] = []
 
-    def show(self, result: dict) -> None:
+    def show(self, result: dict, view: str | None = None) -> None:
         self.shown.append(result)
-        self.selected = {"model": result["model"], "condition": result["condition"]}
+        self.views[view] = {"model": result["model"], "condition": result["condition"]}
+
+    def selected_for(self, view: str | None) -> dict | None:
+        return self.views.get(view)
 
 
 @pytest.fixture()
@@ -193,11 +263,15 @@ def stored_db(tmp_path, reduced_result):
 def test_viewer_routes_select_a_stored_motion(stored_db, reduced_result):
     rec = RecordingViewer()
     with TestClient(create_app(stored_db, workers=0, viewer=rec), base_url="http://127.0.0.1") as client:
-        assert client.get("/api/viewer").json() == {"url": rec.url, "port": 9, "selected": None}
+        assert client.get("/api/viewer").json() == {"url": rec.url, "port": 9, "selected": None,
+                                                    "token_required": False}
         body = {"model": "reduced", "condition": {"torque_scale": 1.0, "bos_scale": 1.5, "mass": 0.6}}
-        r = client.post("/api/viewer/select", json=body)
+        r = client.post("/api/viewer/select", params={"view": KEY_A}, json=body)
         assert r.status_code == 200, r.text
         assert r.json()["selected"]["condition"]["mass"] == 0.6
+        assert client.get("/api/viewer", params={"view": KEY_A}).json()["selected"]["condition"]["mass"] == 0.6
+        assert client.get("/api/viewer", params={"view": KEY_B}).json()["selected"] is None
+        assert client.get("/api/viewer", params={"view": "short"}).status_code == 422
         assert np.allclose(rec.shown[0]["trajectory"]["t"], reduced_result["trajectory"]["t"])  # stored rounded
         missing = client.post("/api/viewer/select", json={**body, "condition": {**body["condition"], "mass": 0.65}})
         assert missing.status_code == 404 and missing.json()["hint"] == "POST /api/solves"

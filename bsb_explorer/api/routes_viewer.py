@@ -1,7 +1,8 @@
-"""The 3D view over REST: which stored motion the viser viewer plays, and where the viewer listens.
+"""The 3D view over REST: which stored motion a page's viser view plays, and where the viewer listens.
 
 The viewer (`bsb_explorer.viewer.Viewer`) is the app's `state.viewer`; a server started without one
-answers 404 here, and the page then leaves its 3D panel out.
+answers 404 here, and the page then leaves its 3D panel out. Each page names its own view by the key
+its frame connected with (`?view=<key>`), so one page's selection never moves another's view.
 """
 
 from __future__ import annotations
@@ -12,8 +13,8 @@ from fastapi import APIRouter, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
-from .deps import HINT, OrjsonResponse, StoreDep
-from .schemas import Missing, SingleSolve
+from .deps import HINT, OrjsonResponse, StoreDep, query_openapi, read_query
+from .schemas import Missing, SingleSolve, ViewerQuery
 
 router = APIRouter(prefix="/api/viewer", tags=["viewer"])
 
@@ -26,31 +27,35 @@ class ViewerState(BaseModel):
 
     url: str
     port: int
-    selected: dict[str, Any] | None = Field(description="{model, condition} of the motion shown, or None")
+    selected: dict[str, Any] | None = Field(description="{model, condition} of the motion this view shows, or None")
+    token_required: bool = Field(description="whether the frame must connect with ?token=<the write token>")
 
 
 NO_VIEWER = {404: {"model": Missing, "description": "this server runs no 3D view, or the motion is not stored"}}
 
 
-def _state(viewer: Any) -> dict:
-    return {"url": viewer.url, "port": viewer.port, "selected": viewer.selected}
+def _state(viewer: Any, view: str | None) -> dict:
+    return {"url": viewer.url, "port": viewer.port, "selected": viewer.selected_for(view),
+            "token_required": getattr(viewer, "token", None) is not None}
 
 
 def _no_viewer() -> Response:
     return OrjsonResponse({"detail": "this server runs no 3D view"}, status_code=404)
 
 
-@router.get("", response_model=ViewerState, responses=NO_VIEWER)
+@router.get("", response_model=ViewerState, responses=NO_VIEWER, openapi_extra=query_openapi(ViewerQuery))
 def viewer_state(request: Request) -> Response:
-    """The viewer's address (the page embeds it) and the motion it shows."""
+    """The viewer's address (the page embeds it) and the motion the `view` shows."""
+    query = read_query(request, ViewerQuery)
     viewer = request.app.state.viewer
-    return _no_viewer() if viewer is None else OrjsonResponse(_state(viewer))
+    return _no_viewer() if viewer is None else OrjsonResponse(_state(viewer, query.view))
 
 
-@router.post("/select", response_model=ViewerState,
+@router.post("/select", response_model=ViewerState, openapi_extra=query_openapi(ViewerQuery),
              responses={**NO_VIEWER, 409: {"model": Missing, "description": "stored, but infeasible: no motion"}})
 def select(body: ViewerSelect, request: Request, store: StoreDep) -> Response:
-    """Show the stored motion of one condition in the viewer, looping from its start."""
+    """Show the stored motion of one condition in the page's view (`view`), looping from its start."""
+    query = read_query(request, ViewerQuery)
     viewer = request.app.state.viewer
     if viewer is None:
         return _no_viewer()
@@ -60,5 +65,5 @@ def select(body: ViewerSelect, request: Request, store: StoreDep) -> Response:
     if not (result.get("trajectory") or {}).get("t"):
         return OrjsonResponse({"detail": f"the stored solution has no motion to show ({result.get('status')})"},
                               status_code=409)
-    viewer.show(result)
-    return OrjsonResponse(_state(viewer))
+    viewer.show(result, view=query.view)
+    return OrjsonResponse(_state(viewer, query.view))

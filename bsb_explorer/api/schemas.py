@@ -93,6 +93,14 @@ class ExportQuery(_ExportFilters):
         return {n: v for n in _ExportFilters.model_fields if (v := getattr(self, n)) is not None}
 
 
+class ViewerQuery(BaseModel):
+    """Which page's 3D view: the key its frame connected with (ws://host:port/view/<key>)."""
+
+    model_config = STRICT
+    view: Annotated[str | None, Field(pattern=r"^[A-Za-z0-9_-]{16,64}$",
+                                      description="the page's view key; none: frames connected without one")] = None
+
+
 class JobsQuery(BaseModel):
     """Which jobs to list."""
 
