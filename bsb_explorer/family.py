@@ -59,6 +59,9 @@ class Family:
     """The module of its read routes (a FastAPI `router`), included by the app."""
     cli_solve: bool = False
     """Whether `bsb-explorer solve` offers it (its fields become --flags)."""
+    scene: str | None = None
+    """"module:function"(result, trajectory, frames, urdf_for) -> (bodies, sole centres, heel X, toe X):
+    how the 3D view draws its motion; `urdf_for(masses)` gives an OP3 description (`viewer`)."""
     constants: Callable[[], dict[str, float]] | None = None
     """The physical constants a client draws its results with (limits, lengths, gravity), pure data:
     `/api/models` serves them, so the page repeats none."""

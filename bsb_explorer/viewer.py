@@ -21,6 +21,7 @@ import threading
 import time
 import xml.etree.ElementTree as ET
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 from urllib.parse import parse_qsl
@@ -29,8 +30,10 @@ import numpy as np
 import viser
 import viser.transforms as vtf
 
+from . import registry
 from .dynamics.plane import to_urdf
 from .dynamics.reduced import point_positions
+from .family import resolve
 from .models.reduced import ReducedMechanism
 
 # Arrow length per newton: the weight of the heaviest reduced condition (about 50 N) stays near 0.2 m,
@@ -288,27 +291,39 @@ def _contact_markers(traj: dict, n: int, soles: list[np.ndarray]) -> tuple[list[
     return bodies, (np.stack(arrows, axis=1) if arrows else np.zeros((n, 0, 2, 3)))
 
 
-def animation_from_result(result: dict, urdf: str | None = None) -> Animation:
-    """The animation of one stored BSB result (reduced or OP3) with its trajectory.
+def reduced_scene(result: dict, traj: dict, n: int, urdf_for: Callable[[str], str]):
+    """The reduced family's scene: the point-mass chain on its support (the CoP is X from its centre)."""
+    bodies, half = _reduced_bodies(result, traj, n)
+    return bodies, [np.zeros((n, 3))] * len(traj.get("contacts", [])), -half, half
 
-    `urdf` is the OP3 description whose joints the trajectory names; required for OP3 and lifting
-    results (both are motions of the OP3).
+
+def op3_scene(result: dict, traj: dict, n: int, urdf_for: Callable[[str], str]):
+    """The OP3 families' scene (BSB points and lifting tasks): the robot of the result's description."""
+    return _urdf_bodies(result, traj, n, urdf_for(result["condition"].get("masses", "paper")))
+
+
+def animation_from_result(result: dict, urdf: str | Callable[[str], str] | None = None) -> Animation:
+    """The animation of one stored result with its trajectory, drawn by its family's scene
+    (`Family.scene`).
+
+    `urdf` is the OP3 description whose joints the trajectory names, or a function of the result's
+    `masses` giving it; required for the OP3 families' results.
     """
     traj = result.get("trajectory")
     if not traj or not traj.get("t"):
         raise ValueError("the result has no trajectory to animate")
     t = np.asarray(traj["t"], dtype=float)
     n = t.size
-    if result["model"] == "reduced":
-        bodies, half = _reduced_bodies(result, traj, n)
-        heel, toe = -half, half
-        soles = [np.zeros((n, 3))] * len(traj.get("contacts", []))  # the CoP is X from the support centre
-    elif result["model"] in ("op3", "lifting"):
+    scene = registry.get(result["model"]).scene
+    if scene is None:
+        raise ValueError(f"no 3D view for model {result['model']!r}")
+
+    def urdf_for(masses: str) -> str:
         if urdf is None:
             raise ValueError("an OP3 result needs its URDF to be drawn")
-        bodies, soles, heel, toe = _urdf_bodies(result, traj, n, urdf)
-    else:
-        raise ValueError(f"no 3D view for model {result['model']!r}")
+        return urdf(masses) if callable(urdf) else urdf
+
+    bodies, soles, heel, toe = resolve(scene)(result, traj, n, urdf_for)
     com = plane_to_scene(_rows(traj["com"], n, 2))
     bodies.append(_sphere("com", com, 0.011, COLORS["com"]))
     contact_bodies, arrows = _contact_markers(traj, n, soles)
@@ -546,8 +561,7 @@ class Viewer:
     def show(self, result: dict, view: str | None = None) -> Animation:
         """Show `result`'s motion in the frames of view key `view`, playing it from the start (and in
         any frame that connects with that key later)."""
-        urdf = None if result["model"] == "reduced" else self._urdf(result["condition"].get("masses", "paper"))
-        anim = animation_from_result(result, urdf)
+        anim = animation_from_result(result, self._urdf)
         selected = {"model": result["model"], "condition": result["condition"]}
         with self._lock:
             self._chosen[view] = (anim, selected)

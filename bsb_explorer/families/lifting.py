@@ -24,5 +24,6 @@ FAMILY = Family(
     chains="bsb_explorer.sweeps_op3:basin_suite",
     inputs="bsb_explorer.sweeps_op3:lifting_inputs",
     routes="bsb_explorer.api.routes_lifting",
+    scene="bsb_explorer.viewer:op3_scene",  # a motion of the OP3
     constants=constants,
 )

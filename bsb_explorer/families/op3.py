@@ -30,5 +30,6 @@ FAMILY = Family(
     chains="bsb_explorer.sweeps_op3:basin_suite",
     routes="bsb_explorer.api.routes_op3",
     cli_solve=True,
+    scene="bsb_explorer.viewer:op3_scene",
     constants=constants,
 )

@@ -25,5 +25,6 @@ FAMILY = Family(
            "direction": ["forward", "backward"]},
     routes="bsb_explorer.api.routes_reduced",
     cli_solve=True,
+    scene="bsb_explorer.viewer:reduced_scene",
     constants=constants,
 )
