@@ -47,14 +47,24 @@ def initial_pose(mech: ReducedMechanism, m_object: float) -> np.ndarray:
     return np.array([q1, q2])
 
 
-def pinocchio_model(mech: ReducedMechanism, m_object: float):
-    """The same point-mass chain as a Pinocchio model: the reference the CasADi dynamics are tested against."""
+def pinocchio_model(mech: ReducedMechanism, m_object: float, support: tuple[float, float] | None = None):
+    """The same point-mass chain as a Pinocchio model: the reference the CasADi dynamics are tested against.
+
+    With `support` = (mass, pitch inertia) the support link is a free planar body (X, Y, angle joints
+    before q1), the reference of the simulation, where it is not held by the NLP's fixed contact.
+    """
     import pinocchio as pin
 
     model = pin.Model()
     model.gravity.linear = np.array([0.0, -GRAVITY, 0.0])
     up = pin.SE3(np.eye(3), np.zeros(3))
-    j1 = model.addJoint(0, pin.JointModelRZ(), up, "q1")
+    root = 0
+    if support is not None:
+        root = model.addJoint(root, pin.JointModelPX(), up, "base_x")
+        root = model.addJoint(root, pin.JointModelPY(), up, "base_z")
+        root = model.addJoint(root, pin.JointModelRZ(), up, "base_pitch")
+        model.appendBodyToJoint(root, pin.Inertia(support[0], np.zeros(3), np.diag([0.0, 0.0, support[1]])), up)
+    j1 = model.addJoint(root, pin.JointModelRZ(), up, "q1")
     model.appendBodyToJoint(j1, pin.Inertia(mech.m1, np.array([0.0, mech.l1, 0.0]), np.zeros((3, 3))), up)
     elbow = pin.SE3(np.eye(3), np.array([0.0, mech.l1, 0.0]))
     j2 = model.addJoint(j1, pin.JointModelRZ(), elbow, "q2")

@@ -178,7 +178,8 @@ def _cold_start(prob: _Problem, z0) -> np.ndarray:
 REPORT_POINTS = 8 * INTERVALS + 1
 
 
-def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multipliers: bool = False) -> dict:
+def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multipliers: bool = False,
+              initial_rates=None) -> dict:
     """Solve one BSB point; never raises for a solver failure or a pose that does not exist.
 
     `warm` is an earlier result of the same step length and mass set: its decision vector
@@ -187,6 +188,9 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
     numbers that only a continuation in this process needs, so results keep them only when asked.
     Contacts: foot p = 1 is the right foot at X = 0, p = 2 the left foot at X = sl; force is
     [Fx, Fy] in the paper frame, cop the CoP X relative to the sole centre, moment about it.
+    `initial_rates` (opt-in, for the simulation's reference) fixes the free coordinates' rates at
+    t = 0, so the push is given rather than maximised (a feasibility problem): they depend on the
+    first two control points only, so it is a bound.
     """
     base = {"model": "op3", "condition": condition.key(), "velocity": None, "success": False,
             "iterations": 0, "solve_time_s": 0.0, "settings": settings()}
@@ -200,6 +204,9 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
     lbx, ubx = prob.lbx.copy(), prob.ubx.copy()
     n = prob.spline.n_ctrl
     lbx[0: n * prob.nz: n] = ubx[0: n * prob.nz: n] = z0  # first control point = initial pose (eq. 12)
+    if initial_rates is not None:
+        slope = prob.spline.basis(np.zeros(1), 1)[0, 1]
+        lbx[1: n * prob.nz: n] = ubx[1: n * prob.nz: n] = z0 + np.asarray(initial_rates, dtype=float) / slope
     x0 = _cold_start(prob, z0)
     solver, duals = prob.solver, {}
     start_from = (warm or {}).get("warm_start") or {}

@@ -177,10 +177,19 @@ class ReducedBSB:
         m_object: float,
         direction: str = "forward",
         warm: RawSolution | None = None,
+        initial_velocity: np.ndarray | None = None,
     ) -> RawSolution:
-        """One NLP: cold from the static guess, or warm from a neighbouring solution and multipliers."""
+        """One NLP: cold from the static guess, or warm from a neighbouring solution and multipliers.
+
+        `initial_velocity` (opt-in, for the simulation's reference) fixes qdot(0), so the push is given
+        rather than maximised: the NLP becomes the feasibility problem of balancing from that start.
+        qdot(0) of a clamped spline depends on the first two control points only, so it is a bound.
+        """
         q0 = initial_pose(self.mech, m_object)
         lbx, ubx, lbg, ubg = self.bounds(torque_ub, q0)
+        if initial_velocity is not None:
+            n, slope = self.disc.n_ctrl, self.spline.basis(np.zeros(1), 1)[0, 1]
+            lbx[[1, n + 1]] = ubx[[1, n + 1]] = q0 + np.asarray(initial_velocity, dtype=float) / slope
         sign = 1.0 if direction == "forward" else -1.0
         args = dict(p=[m_object, 0.5 * bos, sign], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if warm is None:
@@ -188,6 +197,7 @@ class ReducedBSB:
         else:
             x0, multipliers = warm.x.copy(), {"lam_x0": warm.lam_x, "lam_g0": warm.lam_g}
             x0[[0, self.disc.n_ctrl]] = q0
+        x0 = np.clip(x0, lbx, ubx)
         start = time.perf_counter()
         # Active-set SQP converges in a few iterations from a good guess. IPOPT is the fallback, first
         # from the neighbour's primal point (near the largest feasible mass only a neighbour finds the
