@@ -1,0 +1,170 @@
+"""What the simulated robot tracks, and where it starts (docs: DESIGN.md, Forward simulation).
+
+The push is the NLP's initial state: the BSB solution leaves the pose with joint velocities qdot(0)
+that keep the feet fixed (J qdot = 0); k qdot(0) keeps them fixed too (the constraint is linear) and
+gives k times the BSB's CoM velocity. For k < 1 a plan from that very start exists: the BSB NLP with
+qdot(0) fixed at k times the BSB's instead of maximised (the opt-in `initial_velocity` /
+`initial_rates` of the problems). For k >= 1 none does beyond the boundary, so the robot tracks the
+boundary solution itself (at k = 1 it is the plan from the start).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bsb_explorer.conditions import Op3Condition, ReducedCondition
+from bsb_explorer.simulation.controller import SERVO_RATE, TorqueLimits
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Actuated-joint plan on the servo grid: positions, rates and feed-forward torques (rows: times).
+    Beyond the last time the robot holds the plan's final (static) state."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    kind: str  # "static", "from_start", "boundary", or "boundary_fallback" (the plan from the start failed)
+
+    def padded(self, ticks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qdot, tau) for `ticks` servo ticks: the plan, then its final state at rest."""
+        extra = max(0, ticks - len(self.t))
+
+        def pad(a: np.ndarray, last: np.ndarray) -> np.ndarray:
+            return np.vstack([a[:ticks], np.repeat(last[None, :], extra, axis=0)])
+
+        return pad(self.q, self.q[-1]), pad(self.qdot, np.zeros_like(self.qdot[-1])), pad(self.tau, self.tau[-1])
+
+
+@dataclass(frozen=True)
+class Push:
+    """One simulation case: the pose (all coordinates), the push (qvel), the plan and the limits."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    reference: Reference
+    hold: Reference  # the static pose before the push (settling on the soft contact)
+    limits: TorqueLimits
+    sensor: np.ndarray  # (actuated x nq): the controlled coordinates are sensor @ qpos, rates sensor @ qvel
+    bsb_velocity: float
+    initial_velocity: float  # CoM X velocity of the push, k times the BSB's
+
+
+def servo_times(duration: float) -> np.ndarray:
+    return np.arange(0.0, duration + 0.5 / SERVO_RATE, 1.0 / SERVO_RATE)
+
+
+def _static(q: np.ndarray, tau: np.ndarray) -> Reference:
+    return Reference(np.zeros(1), q[None, :], np.zeros((1, q.size)), tau[None, :], "static")
+
+
+# --- reduced mechanism ------------------------------------------------------------------------------
+MARGIN_BISECTIONS = 7
+"""Bisection steps on the limit scale of a plan from the start (resolution 1/128 of [0, 1])."""
+
+
+def widest_margin_plan(problem, args: tuple, bsb, qdot0: np.ndarray):
+    """The plan from the start that keeps the widest common margin to the CoP and torque limits.
+
+    Balancing from a push below the BSB is a feasibility problem, and a bare feasible point hugs the
+    limits as the boundary solution does (its CoP sits on the sole's edge: measured), so any tracking
+    correction would tip the foot. Instead the limits (torque bound and BoS) are scaled by s and the
+    smallest s that still balances the push is found by bisection: that plan stays (1 - s) inside
+    both limits. None if the push cannot be balanced at all (then the boundary is tracked).
+    """
+    torque_ub, bos, mass, direction = args
+
+    def plan(scale: float, warm):
+        raw = problem.solve(scale * torque_ub, scale * bos, mass, direction, warm=warm, initial_velocity=qdot0)
+        return raw if raw.success else None
+
+    best = plan(1.0, bsb)
+    if best is None:
+        return None
+    lo, hi = 0.0, 1.0
+    for _ in range(MARGIN_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        raw = plan(mid, best)
+        if raw is None:
+            lo = mid
+        else:
+            best, hi = raw, mid
+    return best
+
+
+def reduced_push(condition: ReducedCondition, k: float) -> Push:
+    """The push of k times the BSB for a reduced condition; raises ValueError if there is no BSB."""
+    from bsb_explorer.models.reduced import initial_pose
+    from bsb_explorer.problems.reduced_bsb import reduced_problem
+
+    problem = reduced_problem()
+    mech = problem.mech
+    args = (condition.torque_scale * mech.tau_ref, condition.bos_scale * mech.bos_ref, condition.mass,
+            condition.direction)
+    bsb = problem.solve(*args)
+    if not bsb.success:
+        raise ValueError(f"no BSB for this condition ({bsb.status}): nothing to push against")
+    times = servo_times(problem.disc.duration)
+    boundary = problem.trajectory(bsb, times)
+    qdot0 = k * boundary["qdot"][0]
+    plan, kind = boundary, "boundary"
+    if k < 1.0:
+        raw = widest_margin_plan(problem, args, bsb, qdot0)
+        plan, kind = (problem.trajectory(raw, times), "from_start") if raw is not None else (boundary, "boundary_fallback")
+    q0 = initial_pose(mech, condition.mass)
+    gravity = np.asarray(problem.fns["tau"](q0, np.zeros(2), np.zeros(2), condition.mass)).ravel()
+    zeros = np.zeros(3)  # the support link's planar root: at the origin, flat, at rest
+    # q1 is link 1's angle from the vertical (models/reduced.py), so the servo of joint 1 is fed the
+    # support's pitch plus the joint angle, as an inclinometer on link 1 would: fed the joint angle
+    # alone, its PD would act on the near-massless support link and go unstable at the servo rate.
+    sensor = np.array([[0.0, 0.0, 1.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0, 1.0]])
+    return Push(
+        qpos=np.r_[zeros, q0], qvel=np.r_[zeros, qdot0],
+        reference=Reference(times, plan["q"], plan["qdot"], plan["tau"], kind), hold=_static(q0, gravity),
+        limits=TorqueLimits(args[0], mech.qdot_max, hexagon=False), sensor=sensor,
+        bsb_velocity=float(boundary["com_vel"][0, 0]), initial_velocity=float(k * boundary["com_vel"][0, 0]),
+    )
+
+
+# --- OP3 ------------------------------------------------------------------------------------------
+FREE_SPLIT = (0.5, 0.5, 0.5)
+"""Contact split (alpha1, alpha2, alpha5) of the static torques that hold the pose before the push:
+half the weight on foot 1, no friction, its CoP at the sole centre; foot 2 takes the rest."""
+
+
+def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push:
+    """The push of k times the BSB for an OP3 condition (`bsb`: its solved result, else solved here)."""
+    from bsb_explorer.models import op3, op3_pose
+    from bsb_explorer.problems import op3_bsb
+
+    bsb = bsb or op3_bsb.solve_op3(condition)
+    if not bsb["success"]:
+        raise ValueError(f"no BSB for this condition ({bsb['status']}): nothing to push against")
+    prob = op3_bsb.problem(condition.step_length, condition.masses)
+    times = servo_times(prob.spline.duration)
+    boundary = op3_bsb.evaluate(prob, bsb["warm_start"]["x"], condition.mass, times)
+    qdot0 = k * boundary["qd"][0]
+    plan, kind = boundary, "boundary"
+    if k < 1.0:
+        names = list(op3.JOINT_NAMES)
+        free = [names.index(group[0]) for group in op3_pose.FREE_COORDINATES]
+        raw = op3_bsb.solve_op3(condition, warm=bsb, initial_rates=qdot0[free])
+        plan, kind = boundary, "boundary_fallback"
+        if raw["success"]:
+            plan, kind = op3_bsb.evaluate(prob, raw["warm_start"]["x"], condition.mass, times), "from_start"
+    z0 = np.asarray(bsb["warm_start"]["x"][:: prob.spline.n_ctrl][: prob.nz])
+    hold = prob.instant(z0, np.zeros(prob.nz), np.zeros(prob.nz), FREE_SPLIT, condition.mass)
+    hold = dict(zip(prob.instant.name_out(), hold))
+    act = slice(len(op3.BASE_JOINTS), len(op3.JOINT_NAMES))
+    q0 = np.asarray(plan["q"][0])
+    return Push(
+        qpos=q0, qvel=qdot0,
+        reference=Reference(times, plan["q"][:, act], plan["qd"][:, act], plan["tau"], kind),
+        hold=_static(q0[act], np.asarray(hold["tau"]).ravel()),
+        limits=TorqueLimits(op3.TORQUE_LIMIT, op3.SPEED_LIMIT, hexagon=True),
+        sensor=np.eye(len(op3.JOINT_NAMES))[act],
+        bsb_velocity=float(boundary["com_vel"][0, 0]), initial_velocity=float(k * boundary["com_vel"][0, 0]),
+    )
