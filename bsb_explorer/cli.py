@@ -76,13 +76,17 @@ def _description(args: argparse.Namespace) -> str | None:
 
 
 # --- commands --------------------------------------------------------------------------------------
+def _point_condition(args: argparse.Namespace):
+    """The condition of `solve` / `simulate` arguments, validated by its problem family."""
+    family = registry.get(args.model)
+    fields = {n: _description(args) if n == "masses" else getattr(args, n) for n in family.parameters()}
+    return _condition(family.condition, fields, _flags(family.condition))
+
+
 def cmd_solve(args: argparse.Namespace) -> None:
     from . import engine
 
-    family = registry.get(args.model)
-    fields = {n: _description(args) if n == "masses" else getattr(args, n) for n in family.parameters()}
-    condition = _condition(family.condition, fields, _flags(family.condition))
-    result = engine.solve(condition)
+    result = engine.solve(_point_condition(args))
 
     def text() -> str:
         v = result["velocity"]
@@ -171,6 +175,28 @@ def cmd_lift(args: argparse.Namespace) -> None:
         return (f"lift {condition.task} ({condition.constraint}, {condition.mass} kg): "
                 f"feasible={result.get('feasible')} "
                 f"cost={result.get('cost')} standing inside BSB={state.get('inside_bsb')}  [{phases}]")
+
+    _emit(result, args.json, text)
+
+
+def cmd_simulate(args: argparse.Namespace) -> None:
+    from .simulation import cases
+
+    if args.model not in ("reduced", "op3"):
+        raise BadInput(f"model: no simulation of {args.model!r} (reduced or op3)")
+    condition = _point_condition(args)
+    if not 0.0 <= args.velocity_scale <= 3.0:
+        raise BadInput("--velocity-scale: must be in [0, 3] (times the BSB)")
+    run = cases.simulate_reduced if args.model == "reduced" else cases.simulate_op3
+    try:
+        result = run(condition, args.velocity_scale, args.variant)
+    except ValueError as err:  # no BSB to push against
+        raise BadInput(f"condition: {err}") from None
+
+    def text() -> str:
+        return (f"{result['outcome']}: push {result['initial_velocity']:+.4f} m/s = {args.velocity_scale:g} x BSB "
+                f"{result['bsb_velocity']:+.4f} m/s ({result['variant']}, tracking {result['reference']}); "
+                f"foot tilt max {result['foot_tilt_max']:.4f} rad, settle time {result['settle_time']}")
 
     _emit(result, args.json, text)
 
@@ -264,6 +290,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mass-step", type=float, default=0.05)
     p.add_argument("--db", help="op3: resumable SQLite file")
     p.add_argument("--workers", type=int, default=1)
+    p = command("simulate", cmd_simulate, "Simulate a push of k times the BSB in MuJoCo and classify the outcome.")
+    condition_args(p, with_mass=True)
+    p.add_argument("--velocity-scale", type=float, required=True, help="k: the push as a multiple of the BSB")
+    p.add_argument("--variant", choices=["ideal", "servo"], default="ideal",
+                   help="ideal: the NLP's dynamics; servo: with the servos' armature, damping, friction")
     p = command("table1", cmd_table1, "The paper's Table I conditions, each with its summary.")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--mass-step", type=float, default=0.05)
