@@ -9,7 +9,7 @@ from bsb_explorer.models import op3
 from bsb_explorer.models.reduced import ReducedMechanism, initial_pose, pinocchio_model
 from bsb_explorer.simulation import mjcf, robots, run
 from bsb_explorer.simulation.controller import TorqueLimits
-from bsb_explorer.simulation.reference import Push, Reference, _static
+from bsb_explorer.simulation.reference import Push, static_reference
 
 MASS = 0.7
 BOS = 0.127
@@ -52,10 +52,11 @@ def test_servo_variant_adds_the_armature_on_the_actuated_joints_only():
     assert np.allclose(added, [0, 0, 0] + [mjcf.VARIANTS["servo"].armature] * 9)
 
 
-def _hold(spec, qpos, tau, limits, sensor):
-    push = Push(qpos=qpos, qvel=np.zeros_like(qpos), reference=_static(sensor @ qpos, tau), hold=_static(sensor @ qpos, tau),
-                limits=limits, sensor=sensor, bsb_velocity=0.0, initial_velocity=0.0)
-    return push
+def _hold(qpos, tau, limits, sensor):
+    """A push of nothing: holding the pose `qpos` with its static torques `tau`."""
+    hold = static_reference(sensor @ qpos, tau)
+    return Push(qpos=qpos, qvel=np.zeros_like(qpos), reference=hold, hold=hold, limits=limits, sensor=sensor,
+                bsb_velocity=0.0, initial_velocity=0.0)
 
 
 def _quiet_cases():
@@ -67,14 +68,13 @@ def _quiet_cases():
     q0 = initial_pose(mech, MASS)
     gravity = np.asarray(reduced_problem().fns["tau"](q0, np.zeros(2), np.zeros(2), MASS)).ravel()
     sensor = np.array([[0.0, 0.0, 1.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0, 1.0]])
-    reduced = (robots.reduced_spec(mech, MASS, BOS), _hold(robots.reduced_spec(mech, MASS, BOS), np.r_[np.zeros(3), q0],
-                                                           gravity, TorqueLimits(3.56), sensor))
+    reduced = (robots.reduced_spec(mech, MASS, BOS), _hold(np.r_[np.zeros(3), q0], gravity, TorqueLimits(3.56), sensor))
     pose = op3_pose.initial_pose(0.16, 0.0635, MASS)
     prob = op3_bsb.problem(0.0635)
     z0 = np.asarray(pose["z"])
     out = dict(zip(prob.instant.name_out(), prob.instant(z0, np.zeros(5), np.zeros(5), (0.5, 0.5, 0.5), MASS)))
     spec = robots.op3_spec(MASS)
-    opush = _hold(spec, np.asarray(pose["q"]), np.asarray(out["tau"]).ravel(), TorqueLimits(3.56, 4.82, True),
+    opush = _hold(np.asarray(pose["q"]), np.asarray(out["tau"]).ravel(), TorqueLimits(3.56, 4.82, True),
                   np.eye(12)[3:])
     return {"reduced": reduced, "op3": (spec, opush)}
 

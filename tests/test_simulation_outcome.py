@@ -66,6 +66,6 @@ def test_hexagon_cuts_the_motoring_quadrants():
 def test_command_is_feed_forward_plus_pd_clipped():
     limits = controller.TorqueLimits(1.0)
     kp, kd = np.array([10.0, 10.0]), np.array([1.0, 1.0])
-    tau = controller.command(np.array([0.2, 0.5]), np.array([0.01, 0.1]), np.zeros(2), np.zeros(2), np.array([0.0, 0.0]),
-                             limits, kp, kd)
+    zero = np.zeros(2)
+    tau = controller.command(np.array([0.2, 0.5]), np.array([0.01, 0.1]), zero, zero, zero, limits, kp, kd)
     assert np.allclose(tau, [0.3, 1.0])

@@ -17,8 +17,9 @@ planar model's limbs overlap side by side).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Sequence
+from typing import Literal
 
 from bsb_explorer.dynamics.tree import PlanarJoint
 
@@ -176,7 +177,8 @@ def mjcf(spec: PlanarSpec, variant: Variant = "ideal") -> str:
     mu = spec.friction
     return f"""<mujoco model="{spec.name}_{variant}">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="{TIMESTEP}" gravity="0 0 -9.8062" integrator="implicitfast" cone="elliptic" noslip_iterations="{NOSLIP_ITERATIONS}"/>
+  <option timestep="{TIMESTEP}" gravity="0 0 -9.8062" integrator="implicitfast" cone="elliptic"
+    noslip_iterations="{NOSLIP_ITERATIONS}"/>
   <default><geom contype="1" conaffinity="0" condim="3" friction="{mu:g} 0.005 0.0001"
     solref="{CONTACT_SOLREF[0]:g} {CONTACT_SOLREF[1]:g}"/></default>
   <worldbody>

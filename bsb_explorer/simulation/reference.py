@@ -57,7 +57,7 @@ def servo_times(duration: float) -> np.ndarray:
     return np.arange(0.0, duration + 0.5 / SERVO_RATE, 1.0 / SERVO_RATE)
 
 
-def _static(q: np.ndarray, tau: np.ndarray) -> Reference:
+def static_reference(q: np.ndarray, tau: np.ndarray) -> Reference:
     return Reference(np.zeros(1), q[None, :], np.zeros((1, q.size)), tau[None, :], "static")
 
 
@@ -113,7 +113,7 @@ def reduced_push(condition: ReducedCondition, k: float) -> Push:
     plan, kind = boundary, "boundary"
     if k < 1.0:
         raw = widest_margin_plan(problem, args, bsb, qdot0)
-        plan, kind = (problem.trajectory(raw, times), "from_start") if raw is not None else (boundary, "boundary_fallback")
+        plan, kind = (boundary, "boundary_fallback") if raw is None else (problem.trajectory(raw, times), "from_start")
     q0 = initial_pose(mech, condition.mass)
     gravity = np.asarray(problem.fns["tau"](q0, np.zeros(2), np.zeros(2), condition.mass)).ravel()
     zeros = np.zeros(3)  # the support link's planar root: at the origin, flat, at rest
@@ -123,7 +123,7 @@ def reduced_push(condition: ReducedCondition, k: float) -> Push:
     sensor = np.array([[0.0, 0.0, 1.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0, 1.0]])
     return Push(
         qpos=np.r_[zeros, q0], qvel=np.r_[zeros, qdot0],
-        reference=Reference(times, plan["q"], plan["qdot"], plan["tau"], kind), hold=_static(q0, gravity),
+        reference=Reference(times, plan["q"], plan["qdot"], plan["tau"], kind), hold=static_reference(q0, gravity),
         limits=TorqueLimits(args[0], mech.qdot_max, hexagon=False), sensor=sensor,
         bsb_velocity=float(boundary["com_vel"][0, 0]), initial_velocity=float(k * boundary["com_vel"][0, 0]),
     )
@@ -163,7 +163,7 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
     return Push(
         qpos=q0, qvel=qdot0,
         reference=Reference(times, plan["q"][:, act], plan["qd"][:, act], plan["tau"], kind),
-        hold=_static(q0[act], np.asarray(hold["tau"]).ravel()),
+        hold=static_reference(q0[act], np.asarray(hold["tau"]).ravel()),
         limits=TorqueLimits(op3.TORQUE_LIMIT, op3.SPEED_LIMIT, hexagon=True),
         sensor=np.eye(len(op3.JOINT_NAMES))[act],
         bsb_velocity=float(boundary["com_vel"][0, 0]), initial_velocity=float(k * boundary["com_vel"][0, 0]),

@@ -2,7 +2,7 @@
 
 - OP3: the joint tree of `op3_pose.stance_model(masses)` (the solver's Pinocchio model), the object
   as two welded point masses at the hand frames, the soles (0.127 m boxes) at the sole frames, the
-  NLP's joint limits and friction coefficient (`problems.op3_bsb.MU`).
+  NLP's joint limits and friction coefficient (`models.op3.MU`).
 - Reduced mechanism: point masses m1 at the end of link 1, m2 and the object at the end of link 2,
   joint 1 at the centre of the support link's bottom face (its contact plane), the NLP's friction
   (`ReducedMechanism.mu`), no joint limits (paper Sec. 4.2).
@@ -57,16 +57,16 @@ def reduced_spec(mech: ReducedMechanism, m_object: float, bos: float) -> PlanarS
         Geom("link1", 3, "capsule", (0.0, 0.05), (0.0, mech.l1), LIMB_RADIUS),  # clear of the support box
         Geom("link2", 4, "capsule", (0.0, 0.0), (0.0, mech.l2), LIMB_RADIUS),
     ]
+    support = Sole("support", 2, (0.0, 0.0), sole_length(mech, m_object, bos))
     return PlanarSpec(
-        name="reduced", joints=joints, actuated=mech.joint_names, soles=[Sole("support", 2, (0.0, 0.0), sole_length(mech, m_object, bos))],
-        geoms=geoms, point_masses=[("object", 4, m_object, (0.0, mech.l2))], friction=mech.mu,
+        name="reduced", joints=joints, actuated=mech.joint_names, soles=[support], geoms=geoms,
+        point_masses=[("object", 4, m_object, (0.0, mech.l2))], friction=mech.mu,
     )
 
 
 def op3_spec(m_object: float, masses: str = "paper") -> PlanarSpec:
     """The sagittal OP3 of the BSB NLP holding `m_object` split at the hands."""
     from bsb_explorer.models import op3, op3_pose
-    from bsb_explorer.problems.op3_bsb import MU
 
     tree = op3_pose.stance_model(masses)[0]
     lateral = {"l": 0.054, "r": -0.054}  # hip spacing: only places the soles side by side
@@ -91,4 +91,4 @@ def op3_spec(m_object: float, masses: str = "paper") -> PlanarSpec:
         ]
     actuated = list(op3.ACTUATED_JOINTS)
     return PlanarSpec(name="op3", joints=tree.joints, actuated=actuated, soles=soles, geoms=geoms,
-                      point_masses=point_masses, limits={n: op3.JOINT_LIMITS[n] for n in actuated}, friction=MU)
+                      point_masses=point_masses, limits={n: op3.JOINT_LIMITS[n] for n in actuated}, friction=op3.MU)
