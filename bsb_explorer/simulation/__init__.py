@@ -5,17 +5,9 @@
 - `reference`: the push (k times the BSB's initial joint velocities) and the plan to track.
 - `controller`: feed-forward plus PD at the servo rate, clipped to the torque limits.
 - `run`: settle, push, track, record; `outcome`: the classification and its thresholds.
-- `cases`: one call per condition (`simulate_reduced`, `simulate_op3`).
+- `cases`: one call per condition (`cases.simulate_reduced`, `cases.simulate_op3`).
+- `validate`: the sweeps over k and conditions, the largest balancing k and the confusion table.
 
-MuJoCo is imported by the modules that need it, not here.
+The package imports nothing itself (MuJoCo loads only where a simulation runs).
 """
 
-from __future__ import annotations
-
-
-def __getattr__(name: str):
-    if name in ("simulate_reduced", "simulate_op3"):
-        from bsb_explorer.simulation import cases
-
-        return getattr(cases, name)
-    raise AttributeError(name)
