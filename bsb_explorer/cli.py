@@ -201,6 +201,27 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     _emit(result, args.json, text)
 
 
+def cmd_validate(args: argparse.Namespace) -> None:
+    from .simulation import validate
+
+    if not 0.0 < args.mass_step <= 2.0:
+        raise BadInput("--mass-step: must be in (0, 2] kg")
+    bar, update = _progress_bar(f"validate {args.model}")
+    with bar:
+        if args.model == "reduced":
+            sweep = validate.validate_reduced(args.variant, args.mass_step, args.workers, update)
+        else:
+            sweep = validate.validate_op3(args.variant, None, args.workers, update)
+    document = {"model": args.model, "variant": args.variant, **sweep}
+
+    def text() -> str:
+        c = sweep["confusion"]
+        return (f"{args.model} {args.variant}: {c['pushes']} pushes, BSB and simulation agree on "
+                f"{100 * (c['agreement'] or 0):.1f} %  inside {c['inside']}  outside {c['outside']}")
+
+    _emit(document, args.json, text)
+
+
 def cmd_model(args: argparse.Namespace) -> None:
     from .models.op3 import planar_urdf
 
@@ -295,6 +316,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--velocity-scale", type=float, required=True, help="k: the push as a multiple of the BSB")
     p.add_argument("--variant", choices=["ideal", "servo"], default="ideal",
                    help="ideal: the NLP's dynamics; servo: with the servos' armature, damping, friction")
+    p = command("validate", cmd_validate, "Validation sweep: pushes of k x BSB in MuJoCo for k in 0.8-1.2, the "
+                "largest balancing k per condition, and the BSB-vs-simulation confusion table.")
+    p.add_argument("model", choices=["reduced", "op3"])
+    p.add_argument("--variant", choices=["ideal", "servo"], default="ideal")
+    p.add_argument("--mass-step", type=float, default=0.25, help="reduced: object mass step over each Table I row")
+    p.add_argument("--workers", type=int, default=1)
     p = command("table1", cmd_table1, "The paper's Table I conditions, each with its summary.")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--mass-step", type=float, default=0.05)
