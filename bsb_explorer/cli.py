@@ -206,13 +206,24 @@ def cmd_validate(args: argparse.Namespace) -> None:
 
     if not 0.0 < args.mass_step <= 2.0:
         raise BadInput("--mass-step: must be in (0, 2] kg")
+    grid = {}
+    for flag in ("hip_heights", "object_masses", "step_lengths"):
+        try:
+            grid[flag] = tuple(float(v) for v in getattr(args, flag).split(","))
+        except ValueError:
+            raise BadInput(f"--{flag.replace('_', '-')}: a comma-separated list of numbers") from None
     bar, update = _progress_bar(f"validate {args.model}")
     with bar:
         if args.model == "reduced":
             sweep = validate.validate_reduced(args.variant, args.mass_step, args.workers, update)
         else:
-            sweep = validate.validate_op3(args.variant, None, args.workers, update)
+            conditions = validate.op3_conditions(grid["hip_heights"], grid["object_masses"], grid["step_lengths"])
+            sweep = validate.validate_op3(args.variant, conditions, args.workers, update)
     document = {"model": args.model, "variant": args.variant, **sweep}
+    if args.db:
+        from .store import Store
+
+        document["stored"] = Store(args.db).put_simulations(sweep["rows"])
 
     def text() -> str:
         c = sweep["confusion"]
@@ -321,7 +332,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("model", choices=["reduced", "op3"])
     p.add_argument("--variant", choices=["ideal", "servo"], default="ideal")
     p.add_argument("--mass-step", type=float, default=0.25, help="reduced: object mass step over each Table I row")
+    p.add_argument("--hip-heights", default="0.12,0.155,0.19", help="op3: hip heights, m (comma-separated)")
+    p.add_argument("--object-masses", default="0,0.6,1.2", help="op3: object masses, kg (comma-separated)")
+    p.add_argument("--step-lengths", default="0,0.0635", help="op3: step lengths, m (comma-separated)")
     p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--db", help="store the rows in this SQLite file (table `simulations`)")
     p = command("table1", cmd_table1, "The paper's Table I conditions, each with its summary.")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--mass-step", type=float, default=0.05)

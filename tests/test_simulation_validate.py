@@ -40,3 +40,18 @@ def test_validate_reduced_one_condition_agrees_in_the_ideal_variant():
     row = validate._reduced_point(({"torque_scale": 1.0, "bos_scale": 1.0, "mass": 0.5, "direction": "forward"},
                                    "ideal"))
     assert 0.95 <= row["limit"] <= 1.05
+
+
+def test_validation_rows_round_trip_through_the_store(tmp_path):
+    from bsb_explorer.store import Store
+
+    store = Store(tmp_path / "sim.sqlite")
+    assert store.simulations("reduced") == []  # no table yet: nothing stored, nothing broken
+    row = validate.largest_balancing(_fake(1.0)[0])
+    condition = {"model": "reduced", "torque_scale": 1.0, "bos_scale": 1.0, "mass": 0.5, "direction": "forward"}
+    assert store.put_simulations([{"condition": condition, "variant": "ideal", **row}]) == 1
+    assert store.put_simulations([{"condition": condition, "variant": "ideal", **row}]) == 1  # replaces
+    stored = store.simulations("reduced", "ideal")
+    assert len(stored) == 1 and stored[0]["limit"] == row["limit"] and stored[0]["mass"] == 0.5
+    assert len(stored[0]["pushes"]) == len(validate.K_GRID) + validate.BISECTIONS
+    assert store.simulations("reduced", "servo") == []

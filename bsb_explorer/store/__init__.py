@@ -13,6 +13,8 @@ Tables (schema version in `PRAGMA user_version`, upgraded by `schema.MIGRATIONS`
 - `jobs`: the durable solve queue (see jobs.py for how it runs), with random ids and owners.
 - `dictionaries`: those zstd dictionaries, by the id every blob's frame names.
 - `meta`: build id of a shipped database and the write generation that keeps caches honest.
+- `simulations` (made on first write, outside the schema versions): MuJoCo validation rows
+  (`simulations`, issue 14).
 
 One module per concern: `schema` (the file, migrations, SQL helpers), `results` (keys, writes,
 queries), `job_rows` (the queue's rows), `shipping` (meta, merge, finalize). `Store` joins them over
@@ -37,6 +39,7 @@ from .job_rows import ACTIVE_STATES, JOB_STATES, JobRows, QueueFull
 from .results import POINT_FIELDS, ModelUnavailable, Results, csv_chunks, rows_to_csv
 from .schema import PAGE_SIZE, SCHEMA_VERSION, condition_columns, connect, migrate, schema_version
 from .shipping import Shipping
+from .simulations import Simulations
 
 __all__ = ["ACTIVE_STATES", "JOB_STATES", "PAGE_SIZE", "POINT_FIELDS", "SCHEMA_VERSION", "ModelUnavailable",
            "QueueFull", "Store", "blob_digits", "condition_columns", "copy_database", "csv_chunks", "rows_to_csv"]
@@ -45,7 +48,7 @@ WriteListener = Callable[[int, list[dict]], None]
 """Told of each write of results: (the generation before it, the rows and curve conditions written)."""
 
 
-class Store(Results, JobRows, Shipping):
+class Store(Results, JobRows, Shipping, Simulations):
     """The results and jobs of one SQLite file; safe to share between threads (one connection each)."""
 
     def __init__(self, path: str | Path, readonly: bool = False,
