@@ -5,9 +5,10 @@ outside the schema versions, so files written before it (the shipped one) read u
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import orjson
+import sqlite_utils
 
 from .. import registry
 from ..conditions import stable_hash
@@ -15,7 +16,11 @@ from .schema import dicts, dumps
 
 
 class Simulations:
-    """Store mixin: the `simulations` table."""
+    """The `simulations` table (a part of `Store`, which provides `db`, `_write` and `settings`)."""
+
+    db: sqlite_utils.Database
+    _write: Callable
+    settings: Callable[[str], tuple[dict, str]]
 
     def put_simulations(self, rows: Iterable[dict]) -> int:
         """Store validation rows, keyed by condition, variant and the BSB settings hash (replacing)."""
