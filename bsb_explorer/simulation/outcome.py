@@ -4,7 +4,8 @@
   rotated about the other edge, so the contact changed (the BSB assumes flat feet throughout).
 - `slipped`: a sole centre slides more than SLIP_DISTANCE along the ground.
 - `fell`: any body other than the soles touches the ground, or the CoM sinks below FALL_HEIGHT of
-  its height at the push.
+  the height the plan has it at that time (a plan may lower a heavy object far: measured, the reduced
+  mechanism with 4.5 kg hangs it down to 60 % of the start height in a plan from rest).
 - `balanced`: none of these, and at rest at the end (CoM and joints still over the last REST_WINDOW).
 - `unsettled`: none of these, but still moving when the simulation ends (not balanced either).
 The first of tipping and slipping names the outcome; a fall outranks both. `recovered` says whether
@@ -24,8 +25,8 @@ rotation of the foot crosses it."""
 SLIP_DISTANCE = 0.003
 """m. A sole centre sliding this far has slid, not crept: quiet standing creeps by micrometres."""
 FALL_HEIGHT = 0.6
-"""Fraction of the CoM height at the push below which the robot has fallen: a balancing motion of the
-plans lowers the CoM by a few centimetres at most (of 0.2-0.3 m)."""
+"""Fraction of the planned CoM height below which the robot has fallen: tracking errors of a recovery
+are millimetres to a centimetre in height; a robot toppling loses tens of percent within 0.2 s."""
 REST_COM_SPEED = 0.01
 """m/s. CoM speed below which the robot is at rest."""
 REST_JOINT_SPEED = 0.05
@@ -48,6 +49,7 @@ class Record:
     other_contact: np.ndarray  # bool: a non-sole body touches the ground
     joint_speed: np.ndarray  # largest |qdot| of the actuated joints
     diverged: bool = False
+    com_planned: np.ndarray | None = None  # the plan's CoM height (None: the height at the push)
 
 
 def _first(mask: np.ndarray, t: np.ndarray) -> float | None:
@@ -67,11 +69,12 @@ def settle_time(rec: Record) -> float | None:
 def classify(rec: Record) -> dict:
     """Outcome, the times of its events and the summary numbers of a run."""
     t = rec.t
+    planned = rec.com[0, 1] if rec.com_planned is None else rec.com_planned
     lifted = rec.edges > TIP_HEIGHT
     events = {
         "tipped": _first(lifted.any(axis=1), t),
         "slipped": _first((np.abs(rec.sole_x) > SLIP_DISTANCE).any(axis=1), t),
-        "fell": _first(rec.other_contact | (rec.com[:, 1] < FALL_HEIGHT * rec.com[0, 1]), t),
+        "fell": _first(rec.other_contact | (rec.com[:, 1] < FALL_HEIGHT * planned), t),
     }
     if rec.diverged and events["fell"] is None:
         events["fell"] = float(t[-1])  # the integrator blew up: the contact was lost violently

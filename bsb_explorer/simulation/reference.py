@@ -28,6 +28,7 @@ class Reference:
     qdot: np.ndarray
     tau: np.ndarray
     kind: str  # "static", "from_start", "boundary", or "boundary_fallback" (the plan from the start failed)
+    com_y: np.ndarray | None = None  # the plan's CoM height: a fall is measured against it
 
     def padded(self, ticks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qdot, tau) for `ticks` servo ticks: the plan, then its final state at rest."""
@@ -37,6 +38,12 @@ class Reference:
             return np.vstack([a[:ticks], np.repeat(last[None, :], extra, axis=0)])
 
         return pad(self.q, self.q[-1]), pad(self.qdot, np.zeros_like(self.qdot[-1])), pad(self.tau, self.tau[-1])
+
+    def com_heights(self, ticks: int) -> np.ndarray | None:
+        """The plan's CoM height for `ticks` servo ticks (its final one after the plan), if known."""
+        if self.com_y is None:
+            return None
+        return np.r_[self.com_y[:ticks], np.full(max(0, ticks - len(self.com_y)), self.com_y[-1])]
 
 
 @dataclass(frozen=True)
@@ -123,7 +130,8 @@ def reduced_push(condition: ReducedCondition, k: float) -> Push:
     sensor = np.array([[0.0, 0.0, 1.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0, 1.0]])
     return Push(
         qpos=np.r_[zeros, q0], qvel=np.r_[zeros, qdot0],
-        reference=Reference(times, plan["q"], plan["qdot"], plan["tau"], kind), hold=static_reference(q0, gravity),
+        reference=Reference(times, plan["q"], plan["qdot"], plan["tau"], kind, plan["com"][:, 1]),
+        hold=static_reference(q0, gravity),
         limits=TorqueLimits(args[0], mech.qdot_max, hexagon=False), sensor=sensor,
         bsb_velocity=float(boundary["com_vel"][0, 0]), initial_velocity=float(k * boundary["com_vel"][0, 0]),
     )
@@ -162,7 +170,7 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
     q0 = np.asarray(plan["q"][0])
     return Push(
         qpos=q0, qvel=qdot0,
-        reference=Reference(times, plan["q"][:, act], plan["qd"][:, act], plan["tau"], kind),
+        reference=Reference(times, plan["q"][:, act], plan["qd"][:, act], plan["tau"], kind, plan["com"][:, 1]),
         hold=static_reference(q0[act], np.asarray(hold["tau"]).ravel()),
         limits=TorqueLimits(op3.TORQUE_LIMIT, op3.SPEED_LIMIT, hexagon=True),
         sensor=np.eye(len(op3.JOINT_NAMES))[act],

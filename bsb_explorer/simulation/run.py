@@ -115,7 +115,11 @@ class Simulation:
                "sites": np.zeros((rows, len(self.edge_sites) + len(self.centre_sites), 3)),
                "other": np.zeros(rows, bool), "speed": np.zeros(rows)}
         sites = np.r_[self.edge_sites, self.centre_sites]
-        fall_height = outcome.FALL_HEIGHT * d.subtree_com[0, 2]
+        # a fall is a CoM well below where the plan has it (a plan may lower a heavy object a lot)
+        planned = ref.com_heights(ticks)
+        if planned is None:
+            planned = np.full(ticks, d.subtree_com[0, 2])
+        fall_height = outcome.FALL_HEIGHT * planned
         tail = round(FALL_TAIL * controller.SERVO_RATE / RECORD_EVERY)
         state = {"n": 0, "fell": None, "diverged": False}
 
@@ -132,7 +136,7 @@ class Simulation:
             raw["other"][r] = self.other_contact()
             raw["speed"][r] = np.max(np.abs(d.qvel[self.joint_dofs]))
             state["n"] = r + 1
-            if state["fell"] is None and (raw["other"][r] or raw["com"][r, 2] < fall_height):
+            if state["fell"] is None and (raw["other"][r] or raw["com"][r, 2] < fall_height[i]):
                 state["fell"] = r
             return state["fell"] is not None and r - state["fell"] >= tail
 
@@ -146,6 +150,7 @@ class Simulation:
             edges=edge[:, :, 2] - edge[0, :, 2], sole_x=centre[:, :, 0] - centre[0, :, 0],
             tilt=np.arctan2(toe[:, :, 2] - heel[:, :, 2], toe[:, :, 0] - heel[:, :, 0]),
             other_contact=raw["other"][:n], joint_speed=raw["speed"][:n], diverged=state["diverged"],
+            com_planned=planned[::RECORD_EVERY][:n],
         )
 
 
