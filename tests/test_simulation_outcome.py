@@ -69,3 +69,12 @@ def test_command_is_feed_forward_plus_pd_clipped():
     zero = np.zeros(2)
     tau = controller.command(np.array([0.2, 0.5]), np.array([0.01, 0.1]), zero, zero, zero, limits, kp, kd)
     assert np.allclose(tau, [0.3, 1.0])
+
+
+def test_a_fall_is_measured_against_the_plans_height():
+    low = np.tile([0.0, 0.25], (500, 1))
+    low[200:, 1] = 0.1  # the CoM sinks to 40 % of its start...
+    planned = np.full(500, 0.25)
+    assert outcome.classify(_record(com=low, com_planned=planned))["outcome"] == "fell"
+    planned[200:] = 0.1  # ...as the plan lowers it (a heavy object hung down): no fall
+    assert outcome.classify(_record(com=low, com_planned=planned))["outcome"] == "balanced"
