@@ -5,7 +5,8 @@ back to IPOPT from the neighbour and then cold where SQP does not converge), and
 re-solves cold wherever a point dips below both neighbours (the NLPs have several local optima).
 A downward walk as well was measured over Table I: it bettered 1 of 1038 solves, by 2e-5 m/s, for
 a third of the time, so it is not run. It then refines the critical mass (golden section), the
-transition mass and the largest feasible mass (bisection) below the grid, all with real solves.
+transition mass and the largest feasible mass (bisection) below the grid, all with real solves; a
+refined point below the chord of the grid gets IPOPT's second opinion (`reduced_settings.CHORD_TOL`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .analysis.transition import analytic_transition_mass, static_holding_mass
 from .conditions import ReducedCondition, stamp
 from .family import MASS_STEP
 from .problems.reduced_bsb import RawSolution, ReducedBSB, reduced_problem
-from .problems.reduced_settings import Discretisation
+from .problems.reduced_settings import CHORD_TOL, Discretisation
 
 Progress = Callable[[int, int], None]
 TABLE1 = [(0.2, 1.0), (0.3, 1.0), (0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0), (2.0, 2.0)]
@@ -41,8 +42,8 @@ class _Curve:
         self.best: dict[float, RawSolution] = {}
         self.solve_times: list[float] = []
 
-    def solve(self, mass: float, warm: RawSolution | None = None) -> RawSolution:
-        sol = self.problem.solve(self.torque_ub, self.bos, mass, self.direction, warm)
+    def solve(self, mass: float, warm: RawSolution | None = None, sqp: bool = True) -> RawSolution:
+        sol = self.problem.solve(self.torque_ub, self.bos, mass, self.direction, warm, sqp=sqp)
         self.solve_times.append(sol.solve_time_s)
         self._keep(mass, sol)
         return sol
@@ -120,8 +121,21 @@ def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None,
         return {"transition_mass": None, "analytic_transition_mass": analytic, "critical_mass": None,
                 "peak_velocity": None, "max_feasible_mass": None}
 
+    values = [curve.capability(curve.best[m]) for m in grid]
+
+    # Between grid points near the peak and the transition the curve lies above the chord: a refined
+    # point below it is a worse local optimum, and IPOPT from the same neighbour gives a second opinion
+    # (the better of the two is kept, as for any repeated solve).
+    def refined(mass: float) -> RawSolution:
+        warm = curve.nearest_feasible(mass)
+        value = curve.capability(curve.solve(mass, warm))
+        chord = float(np.interp(mass, grid, values))
+        if value is None or value < chord - CHORD_TOL * abs(chord):
+            curve.solve(mass, warm, sqp=False)
+        return curve.best[mass]
+
     def saturated(mass: float) -> bool:
-        sol = curve.solve(mass, curve.nearest_feasible(mass))
+        sol = refined(mass)
         return sol.success and _onset_limits(problem, sol)[0]
 
     onset = [_onset_limits(problem, curve.best[m]) for m in grid]
@@ -135,12 +149,11 @@ def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None,
     else:
         transition = bisect(saturated, *bracket, REFINE_STEPS)[1]
 
-    values = [curve.capability(curve.best[m]) for m in grid]
     i_peak = int(np.argmax(values))
     low, high = grid[max(i_peak - 1, 0)], grid[min(i_peak + 1, len(grid) - 1)]
 
     def capability(mass: float) -> float:
-        value = curve.capability(curve.solve(mass, curve.nearest_feasible(mass)))
+        value = curve.capability(refined(mass))
         return -math.inf if value is None else value
 
     critical, peak = golden_max(capability, low, high, step / 2**REFINE_STEPS) if high > low else (grid[0], values[0])

@@ -178,12 +178,16 @@ class ReducedBSB:
         direction: str = "forward",
         warm: RawSolution | None = None,
         initial_velocity: np.ndarray | None = None,
+        sqp: bool = True,
     ) -> RawSolution:
         """One NLP: cold from the static guess, or warm from a neighbouring solution and multipliers.
 
         `initial_velocity` (opt-in, for the simulation's reference) fixes qdot(0), so the push is given
         rather than maximised: the NLP becomes the feasibility problem of balancing from that start.
         qdot(0) of a clamped spline depends on the first two control points only, so it is a bound.
+        `sqp=False` leaves the SQP attempt out: IPOPT from the neighbour's point, then cold. The two
+        methods can converge to different local optima from the same start, so this is the second
+        opinion a curve asks for where a value looks too low.
         """
         q0 = initial_pose(self.mech, m_object)
         lbx, ubx, lbg, ubg = self.bounds(torque_ub, q0)
@@ -202,9 +206,10 @@ class ReducedBSB:
         # Active-set SQP converges in a few iterations from a good guess. IPOPT is the fallback, first
         # from the neighbour's primal point (near the largest feasible mass only a neighbour finds the
         # thin feasible set), then cold from the static guess; infeasible is believed only after both.
-        with quiet_stdout():
-            sqp = self._fresh_sqp()
-        attempts = [(sqp, x0, multipliers)]
+        attempts = []
+        if sqp:
+            with quiet_stdout():
+                attempts.append((self._fresh_sqp(), x0, multipliers))
         if warm is not None:
             attempts.append((self._ipopt, x0, {}))
         attempts.append((self._ipopt, self.static_guess(q0), {}))
@@ -224,7 +229,7 @@ class ReducedBSB:
             objective=float(out["f"]),
             success=bool(stats["success"]),
             status=str(stats["return_status"]),
-            solver="sqpmethod" if solver is sqp else "ipopt",
+            solver="ipopt" if solver is self._ipopt else "sqpmethod",
             iterations=iterations,
             solve_time_s=elapsed,
             params={"torque_ub": torque_ub, "bos": bos, "m_object": m_object, "direction": direction},

@@ -32,6 +32,10 @@ FRESH_SQP = {"no_nlp_grad": True, "calc_lam_p": False}
 IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive",
                  "expect_infeasible_problem": "yes"}
 MAX_ITER = 200  # IPOPT's iteration limit
+# A sweep's refined point more than this (relative) below the chord of its grid neighbours is taken for
+# a worse local optimum and solved again by IPOPT from the same neighbour (`sweeps`); part of the key,
+# since it changes the stored curves.
+CHORD_TOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -53,4 +57,5 @@ def settings(mech: ReducedMechanism = ReducedMechanism(), disc: Discretisation =
         "discretisation": asdict(disc),
         "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter, "sqp_per_solve": FRESH_SQP},
         "formulation": 1,
+        "sweep": {"second_opinion_below_chord": CHORD_TOL},
     }
