@@ -1,6 +1,7 @@
 """The REST API in-process: read routes, caching headers, the solve routes, tokens, and bad input."""
 
 import warnings
+from pathlib import Path
 
 import orjson
 import pytest
@@ -11,10 +12,13 @@ with warnings.catch_warnings():  # starlette's TestClient warns about its httpx 
 
 from bsb_explorer import engine
 from bsb_explorer.api.app import create_app
+from bsb_explorer.api.schemas import POINT_KEYS
 from bsb_explorer.conditions import ReducedCondition
 from bsb_explorer.models import op3
 from bsb_explorer.models.reduced import ReducedMechanism
+from bsb_explorer.store import copy_database
 
+SHIPPED = Path(__file__).parents[1] / "precomputed" / "bsb.sqlite"
 CURVE = {"torque_scale": 1.0, "bos_scale": 1.0, "direction": "forward"}
 SUMMARY = {"transition_mass": 0.3, "analytic_transition_mass": 0.31, "critical_mass": 0.5,
            "peak_velocity": 0.45, "max_feasible_mass": 1.0}
@@ -83,6 +87,43 @@ def test_point_has_the_full_result(client, solved):
     body = client.get("/api/bsb/point", params={**CURVE, "mass": 0.5}).json()
     assert body["velocity"] == solved[1]["velocity"]
     assert len(body["trajectory"]["t"]) == len(solved[1]["trajectory"]["t"])
+
+
+def test_a_missed_point_is_404_naming_the_stored_grid(client):
+    r = client.get("/api/bsb/point", params={**CURVE, "mass": 0.6000001})
+    assert r.status_code == 404 and r.json()["hint"] == "POST /api/solves"
+    assert r.json()["stored_grid"] == {"mass": [0.0, 0.5, 1.0]}
+    missed_torque = client.get("/api/bsb/point", params={**CURVE, "mass": 0.5, "torque_scale": 1.05}).json()
+    assert missed_torque["stored_grid"] == {"torque_scale": [1.0]}
+
+
+def test_nearest_answers_the_nearest_stored_point_and_its_distance(client, solved):
+    exact = client.get("/api/bsb/point", params={**CURVE, "mass": 0.5, "nearest": "true"}).json()
+    assert exact["nearest"] is None and exact["velocity"] == solved[1]["velocity"]
+    near = client.get("/api/bsb/point", params={**CURVE, "mass": 0.6000001, "nearest": "true"}).json()
+    assert near["condition"]["mass"] == 0.5 and near["velocity"] == solved[1]["velocity"]
+    assert near["nearest"] == {"condition": near["condition"], "distance": pytest.approx(0.1000001)}
+    # the largest difference over the numeric fields: torque 0.2 away outweighs mass 0.1 away
+    far = client.get("/api/bsb/point", params={**CURVE, "mass": 0.4, "torque_scale": 1.2, "nearest": "true"}).json()
+    assert far["nearest"]["distance"] == pytest.approx(0.2)
+    # text fields match exactly: nothing is stored backward
+    assert client.get("/api/bsb/point", params={**CURVE, "direction": "backward", "mass": 0.5,
+                                                "nearest": "true"}).status_code == 404
+    # a point stored nearer afterwards is the new answer (the cached one is dropped)
+    client.app.state.store.put_results([engine.solve(ReducedCondition(mass=0.6))])
+    nearer = client.get("/api/bsb/point", params={**CURVE, "mass": 0.6000001, "nearest": "true"}).json()
+    assert nearer["condition"]["mass"] == 0.6 and nearer["nearest"]["distance"] == pytest.approx(1e-7)
+
+
+def test_reduced_and_op3_points_share_one_shape(tmp_path):
+    copy_database(SHIPPED, tmp_path / "bsb.sqlite")
+    with TestClient(create_app(tmp_path / "bsb.sqlite", workers=0), base_url="http://127.0.0.1") as c:
+        reduced = c.get("/api/bsb/point", params={**CURVE, "mass": 0.6}).json()
+        op3_point = c.get("/api/op3/point", params={"mass": 0.33, "hip_height": 0.19, "nearest": "true"}).json()
+    assert list(reduced) == list(op3_point) == list(POINT_KEYS)
+    assert reduced["com_y"] is None and op3_point["mass"] is None and op3_point["com_y"] > 0
+    assert op3_point["nearest"]["condition"] == op3_point["condition"] and op3_point["condition"]["mass"] == 0.3
+    assert op3_point["nearest"]["distance"] == pytest.approx(0.03)
 
 
 def test_summary_and_export(client):

@@ -14,11 +14,13 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, ValidationError
 
+from .. import registry
+from ..conditions import canonical
 from ..jobs import JobQueue
 from ..store import Store
 from .cache import Cached
 from .guard import bearer_matches
-from .schemas import OwnerSecret
+from .schemas import POINT_KEYS, OwnerSecret
 
 HINT = "POST /api/solves"
 
@@ -87,6 +89,35 @@ def result_response(request: Request, condition: Any, missing: str) -> Response:
     store: Store = request.app.state.store
     key, cache_key = _result_keys(condition)
     cached = request.app.state.cache.json(cache_key, key, lambda: store.get_result(condition))
+    return cached_response(request, cached, missing)
+
+
+def point_shape(result: dict | None, nearest: dict | None = None) -> dict | None:
+    """A stored point as every model's point lookup answers it: the keys of `PointResult`, null where
+    this model's results have none."""
+    return None if result is None else {k: result.get(k) for k in POINT_KEYS} | {"nearest": nearest}
+
+
+def point_response(request: Request, query: BaseModel, missing: str) -> Response:
+    """The stored point of a point query (cached); with `nearest`, the nearest stored one when it is
+    missing; else 404 with the hint and the stored grid about it."""
+    store: Store = request.app.state.store
+    condition = registry.get(query.model).condition.model_validate(query.model_dump(exclude={"nearest"}))
+    key, cache_key = _result_keys(condition)
+    cached = request.app.state.cache.json(cache_key, key, lambda: point_shape(store.get_result(condition)))
+    if cached.body is None and query.nearest:
+        def build() -> dict | None:
+            found = store.nearest(condition)
+            if found is None:
+                return None
+            result = store.result_by_key(found[0])
+            return point_shape(result, {"condition": result["condition"], "distance": canonical(found[1])})
+
+        # Any new point of this model may be nearer, so any write of it drops the answer.
+        cached = request.app.state.cache.json(("nearest", *cache_key), {"model": condition.model}, build)
+    if cached.body is None and not query.nearest:
+        return OrjsonResponse({"detail": missing, "hint": HINT, "stored_grid": store.stored_grid(condition)},
+                              status_code=404)
     return cached_response(request, cached, missing)
 
 

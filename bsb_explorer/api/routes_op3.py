@@ -7,10 +7,9 @@ from __future__ import annotations
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
 
-from ..conditions import Op3Condition
-from .deps import cached_response, query_openapi, read_query, result_response
+from .deps import cached_response, point_response, query_openapi, read_query
 from .routes_bsb import NOT_STORED
-from .schemas import Basin, Curve, Op3BasinQuery, Op3HeightCurveQuery, Op3MassCurveQuery, Result
+from .schemas import Basin, Curve, Op3BasinQuery, Op3HeightCurveQuery, Op3MassCurveQuery, Op3PointQuery, PointResult
 
 router = APIRouter(prefix="/api/op3", tags=["op3"])
 
@@ -74,8 +73,8 @@ async def basin(request: Request) -> Response:
     return cached_response(request, cached, "no stored OP3 basin for this condition")
 
 
-@router.get("/point", response_model=Result, responses=NOT_STORED,
-            openapi_extra=query_openapi(Op3Condition))
+@router.get("/point", response_model=PointResult, responses=NOT_STORED,
+            openapi_extra=query_openapi(Op3PointQuery))
 async def point(request: Request) -> Response:
     """One stored OP3 solution with its trajectory and pose."""
-    return result_response(request, read_query(request, Op3Condition), "no stored OP3 solution for this condition")
+    return point_response(request, read_query(request, Op3PointQuery), "no stored OP3 solution for this condition")

@@ -9,11 +9,10 @@ from fastapi import APIRouter, Request
 from fastapi.responses import Response
 from pydantic import BaseModel
 
-from ..conditions import ReducedCondition
 from ..store import Store
-from .deps import cached_response, query_openapi, read_query, result_response
+from .deps import cached_response, point_response, query_openapi, read_query
 from .routes_bsb import NOT_STORED
-from .schemas import Curve, ReducedCurveQuery, Result
+from .schemas import Curve, PointResult, ReducedCurveQuery, ReducedPointQuery
 
 router = APIRouter(prefix="/api", tags=["bsb"])
 
@@ -36,8 +35,8 @@ async def curve(request: Request) -> Response:
     return cached_response(request, cached, "no stored curve for this condition")
 
 
-@router.get("/bsb/point", response_model=Result, responses=NOT_STORED,
-            openapi_extra=query_openapi(ReducedCondition))
+@router.get("/bsb/point", response_model=PointResult, responses=NOT_STORED,
+            openapi_extra=query_openapi(ReducedPointQuery))
 async def point(request: Request) -> Response:
     """One stored reduced-model solution with its trajectory and pose."""
-    return result_response(request, read_query(request, ReducedCondition), "no stored solution for this condition")
+    return point_response(request, read_query(request, ReducedPointQuery), "no stored solution for this condition")

@@ -59,6 +59,20 @@ Op3MassCurveQuery = derive(
     com_y=(Annotated[float, Field(ge=0.05, le=0.4, allow_inf_nan=False, description="initial CoM height, m")], 0.22),
 )
 
+# A point lookup may ask for the nearest stored point instead of a 404 when the exact one is missing.
+NEAREST = (bool, Field(False, description="answer the nearest stored point when this one is not stored: the "
+                                          "least largest absolute difference over the numeric fields, among "
+                                          "points whose text and null fields match exactly"))
+
+
+def point_query(name: str, condition: type[BaseModel], doc: str) -> type[BaseModel]:
+    """The query of one point of `condition`: every field, plus `nearest`."""
+    return derive(name, condition, tuple(condition.model_fields), doc, nearest=NEAREST)
+
+
+ReducedPointQuery = point_query("ReducedPointQuery", ReducedCondition, "One stored reduced-model point.")
+Op3PointQuery = point_query("Op3PointQuery", Op3Condition, "One stored OP3 point.")
+
 
 def _filter_fields() -> dict[str, Any]:
     """Every condition parameter of every model as an optional filter with its range."""
@@ -214,9 +228,44 @@ class Result(BaseModel):
     settings_hash: str
 
 
+class Nearest(BaseModel):
+    """Which stored point a `nearest=true` lookup answered with, and how far it lies."""
+
+    condition: dict[str, Any] = Field(description="the stored condition answered")
+    distance: float = Field(description="the largest absolute difference over the numeric fields (0: exact)")
+
+
+class PointResult(BaseModel):
+    """A point lookup's answer, the same top-level keys for every model (null where a model has none)."""
+
+    model: str
+    condition: dict[str, Any] = Field(description="the stored condition (the nearest one with nearest=true)")
+    settings_hash: str
+    velocity: float | None = Field(description="BSB velocity at onset, m/s (None where infeasible)")
+    success: bool | None
+    status: str | None
+    iterations: int | None
+    solve_time_s: float | None
+    active: dict[str, bool] | None = Field(description="which limits are active")
+    momentum_rates: dict[str, float] | None = Field(description="Hdot and Ldot_x at onset")
+    mass: float | None = Field(description="reduced: the object mass, kg")
+    com_y: float | None = Field(description="OP3: the initial CoM height, m")
+    solver: str | None = Field(description="reduced: the NLP method that solved it")
+    settings: dict[str, Any] | None = Field(description="OP3: the solver settings it was solved with")
+    warm_start: dict[str, Any] | None = Field(description="OP3: the primal point it was warm-started from")
+    pose: dict[str, Any] | None = Field(description="joint names and the pose at onset")
+    trajectory: dict[str, Any] | None = Field(description="the motion (docs/CONTRACTS.md)")
+    nearest: Nearest | None = Field(description="nearest=true only: the stored condition and its distance")
+
+
+POINT_KEYS = tuple(PointResult.model_fields)
+
+
 class Missing(BaseModel):
     detail: str
     hint: str | None = None
+    stored_grid: dict[str, list[float]] | None = Field(
+        None, description="point lookups: each numeric field's stored values where the other fields match")
 
 
 class Job(BaseModel):

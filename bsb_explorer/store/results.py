@@ -199,6 +199,38 @@ class Results:
         rows = dicts(self.db.execute("SELECT * FROM results WHERE key = ?", [key]))
         return self._decode(rows[0]) if rows else None
 
+    @staticmethod
+    def _split(condition: Any) -> tuple[dict, dict]:
+        """A condition's key as (numeric fields, the rest: text and null fields), neither with "model"."""
+        key = {k: v for k, v in condition.key().items() if k != "model"}
+        numeric = {k: v for k, v in key.items() if isinstance(v, int | float) and not isinstance(v, bool)}
+        return numeric, {k: v for k, v in key.items() if k not in numeric}
+
+    def nearest(self, condition: Any) -> tuple[str, float] | None:
+        """The storage key of the stored point (current settings) nearest `condition`, and its
+        distance: the largest absolute difference over the numeric fields, among the points whose
+        text and null fields match exactly; None if there is none."""
+        numeric, exact = self._split(condition)
+        where, params = self._current(condition.model, exact)
+        # max(0, ...) rather than max(...): SQLite's max of a single argument is the aggregate.
+        distance = "max(0, " + ", ".join(f'abs("{k}" - ?)' for k in numeric) + ")"
+        sql = f"SELECT key, {distance} AS d FROM results WHERE {where} ORDER BY d, {q(*numeric)} LIMIT 1"
+        row = self.db.execute(sql, [*numeric.values(), *params]).fetchone()
+        return None if row is None else (row[0], row[1])
+
+    def stored_grid(self, condition: Any) -> dict[str, list[float]]:
+        """For each numeric field of `condition`, the values stored (current settings) where every
+        other field matches exactly, e.g. {"mass": [...]} of a condition's curve; empty lists left out."""
+        numeric, exact = self._split(condition)
+        grid = {}
+        for name in numeric:
+            where, params = self._current(condition.model, exact | {k: v for k, v in numeric.items() if k != name})
+            values = [r[0] for r in self.db.execute(
+                f'SELECT DISTINCT "{name}" FROM results WHERE {where} ORDER BY "{name}"', params)]
+            if values:
+                grid[name] = values
+        return grid
+
     def _current(self, model: str, filters: dict) -> tuple[str, list]:
         """The WHERE clause of `model`'s rows under the current settings that match `filters`."""
         return where(self.rounded(model, filters) | {"settings_hash": self.settings(model)[1]})
