@@ -301,3 +301,18 @@ def test_page_and_plotly_are_served(client):
     assert page.status_code == 200 and "viewer_frame" in page.text
     # Asks the browser to run the page apart from the 3D view's origin (see api.app.PageFiles).
     assert page.headers["origin-agent-cluster"] == "?1"
+
+
+def test_every_operation_has_a_written_summary_and_every_body_an_example(client):
+    paths = client.get("/openapi.json").json()["paths"]
+    assert len(paths) >= 15
+    for path, operations in paths.items():
+        for method, op in operations.items():
+            # FastAPI's own summary is the handler's name (the operationId's start) in title case
+            assert path.startswith("/api"), path
+            generated = op["operationId"].split("_api")[0].replace("_", " ").title()
+            assert op.get("summary") and op["summary"] != generated, (method, path)
+            assert op.get("description"), (method, path)
+            if "requestBody" in op:
+                examples = op["requestBody"]["content"]["application/json"]["examples"]
+                assert examples and all(e["value"] for e in examples.values()), (method, path)

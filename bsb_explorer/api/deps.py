@@ -149,10 +149,13 @@ def read_query(request: Request, model: type[Q]) -> Q:
     return result
 
 
-def query_openapi(model: type[BaseModel]) -> dict:
-    """The OpenAPI `parameters` of a query model, for a route that reads it with `read_query`."""
+def query_openapi(model: type[BaseModel], example: dict | None = None) -> dict:
+    """The OpenAPI `parameters` of a query model, for a route that reads it with `read_query`, each
+    with its value in `example` as its example."""
     schema = model.model_json_schema()
     required = set(schema.get("required", ()))
+    example = example or {}
     return {"parameters": [{"name": name, "in": "query", "required": name in required, "schema": prop,
-                            **({"description": prop["description"]} if "description" in prop else {})}
+                            **({"description": prop["description"]} if "description" in prop else {}),
+                            **({"example": example[name]} if name in example else {})}
                            for name, prop in schema["properties"].items()]}

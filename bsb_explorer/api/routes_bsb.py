@@ -26,7 +26,7 @@ router = APIRouter(prefix="/api", tags=["bsb"])
 NOT_STORED = {404: {"model": Missing, "description": "not stored; queue it with POST /api/solves"}}
 
 
-@router.get("/health", response_model=Health)
+@router.get("/health", response_model=Health, summary="Liveness and what the database holds")
 def health(store: StoreDep) -> Response:
     """Liveness, the database in use (its file name: where it lies is no business of a client) and
     what it holds."""
@@ -63,7 +63,7 @@ def _model_info(store: Store, name: str) -> dict:
             "constants": family.constants() if family.constants else {}}
 
 
-@router.get("/models", response_model=Models)
+@router.get("/models", response_model=Models, summary="Models and the valid range of each parameter")
 async def models(request: Request) -> Response:
     """Every model, whether this build solves it, and the valid range of each parameter."""
     store = request.app.state.store
@@ -73,7 +73,7 @@ async def models(request: Request) -> Response:
     return cached_response(request, cached, "no models")
 
 
-@router.get("/summary", response_model=SummaryRows)
+@router.get("/summary", response_model=SummaryRows, summary="Critical and transition masses of every stored sweep")
 async def summary(request: Request) -> Response:
     """Critical and transition masses of every stored sweep."""
     store = request.app.state.store
@@ -125,9 +125,10 @@ async def _stream(chunks: Iterator[bytes | str], batches: Iterator, slot: _Slot)
         await anyio.to_thread.run_sync(lambda: (chunks.close(), batches.close()))  # and the export's connection
 
 
-@router.get("/export", responses={200: {"content": {t: {} for t in EXPORT_TYPES.values()}},
+@router.get("/export", summary="Stored points of one model as CSV, JSON or NDJSON",
+            responses={200: {"content": {t: {} for t in EXPORT_TYPES.values()}},
                                   503: {"model": Missing, "description": "every export slot is busy"}},
-            openapi_extra=query_openapi(ExportQuery))
+            openapi_extra=query_openapi(ExportQuery, {"format": "csv", "model": "reduced", "torque_scale": 0.5}))
 async def export(request: Request) -> Response:
     """Stored points of one model (no trajectories), filtered like the curve route, as CSV, JSON or
     NDJSON, streamed (a few exports at a time; the others wait for a slot). The ETag changes with

@@ -10,7 +10,7 @@ from __future__ import annotations
 import secrets
 from typing import Annotated
 
-from fastapi import APIRouter, Path, Request
+from fastapi import APIRouter, Body, Path, Request
 from fastapi.responses import Response
 
 from ..store import QueueFull, Store
@@ -25,7 +25,7 @@ from .deps import (
     query_openapi,
     read_query,
 )
-from .schemas import Job, Jobs, JobsQuery, Missing, SolveRequest
+from .schemas import SOLVE_EXAMPLES, Job, Jobs, JobsQuery, Missing, SolveRequest
 
 router = APIRouter(prefix="/api", tags=["solves"])
 JobId = Annotated[int, Path(ge=1, le=2**63 - 1)]
@@ -45,11 +45,12 @@ def job_view(store: Store, job: dict, with_result: bool = True) -> dict:
     return view
 
 
-@router.post("/solves", status_code=202, response_model=Job,
+@router.post("/solves", status_code=202, response_model=Job, summary="Queue a solve or a sweep",
              responses={200: {"model": Job, "description": "already stored: the result, no job; or the job that "
                                                           "failed under the current settings (force: true re-runs)"},
                         401: {"model": Missing}, 429: {"model": Missing, "description": "too many queued jobs"}})
-def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDep, client: ClientDep,
+def submit(body: Annotated[SolveRequest, Body(openapi_examples=SOLVE_EXAMPLES)], request: Request,
+           store: StoreDep, queue: QueueDep, client: ClientDep,
            owner: OwnerDep = None) -> Response:
     """Queue one solve, or a sweep over the object mass; the same request again returns the same
     job, one already stored answers 200 with the result, and one that failed under the current
@@ -82,7 +83,8 @@ def submit(body: SolveRequest, request: Request, store: StoreDep, queue: QueueDe
     return OrjsonResponse(view, status_code=202)
 
 
-@router.get("/solves", response_model=Jobs, openapi_extra=query_openapi(JobsQuery))
+@router.get("/solves", response_model=Jobs, summary="List one's own jobs",
+            openapi_extra=query_openapi(JobsQuery, {"state": "queued", "limit": 100}))
 def list_jobs(request: Request, store: StoreDep, operator: OperatorDep, owner: OwnerDep = None) -> Response:
     """The caller's newest jobs (those of its X-Owner-Secret; every job with the server's token),
     without results, optionally in one state."""
@@ -94,7 +96,7 @@ def list_jobs(request: Request, store: StoreDep, operator: OperatorDep, owner: O
     return OrjsonResponse({"jobs": [job_view(store, j, with_result=False) for j in jobs]})
 
 
-@router.get("/solves/{job_id}", response_model=Job, responses=UNKNOWN)
+@router.get("/solves/{job_id}", response_model=Job, responses=UNKNOWN, summary="Follow a job")
 def get_job(job_id: JobId, store: StoreDep) -> Response:
     """State, progress (0..1), and the result once done or the error once failed."""
     job = store.job(job_id)
@@ -103,7 +105,7 @@ def get_job(job_id: JobId, store: StoreDep) -> Response:
     return OrjsonResponse(job_view(store, job))
 
 
-@router.delete("/solves/{job_id}", response_model=Job,
+@router.delete("/solves/{job_id}", response_model=Job, summary="Cancel a queued or running job",
                responses={**UNKNOWN, 401: {"model": Missing},
                           403: {"model": Missing,
                                 "description": "neither the job's owner secret nor the server's token"},

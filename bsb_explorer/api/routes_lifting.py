@@ -13,8 +13,8 @@ from .schemas import Result
 router = APIRouter(prefix="/api", tags=["lifting"])
 
 
-@router.get("/lifting", response_model=Result, responses=NOT_STORED,
-            openapi_extra=query_openapi(LiftingCondition))
+@router.get("/lifting", response_model=Result, responses=NOT_STORED, summary="One stored lifting optimisation",
+            openapi_extra=query_openapi(LiftingCondition, {"task": "hold", "constraint": "bsb", "mass": 0.6}))
 async def lifting(request: Request) -> Response:
     """The stored lifting result of one task, constraint and object mass, with its trajectory."""
     condition = read_query(request, LiftingCondition)

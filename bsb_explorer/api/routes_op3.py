@@ -12,6 +12,7 @@ from .routes_bsb import NOT_STORED
 from .schemas import Basin, Curve, Op3BasinQuery, Op3HeightCurveQuery, Op3MassCurveQuery, Op3PointQuery, PointResult
 
 router = APIRouter(prefix="/api/op3", tags=["op3"])
+EXAMPLE = {"mass": 0.5, "hip_height": 0.19, "step_length": 0.0, "direction": "forward", "masses": "paper"}
 
 
 def _renamed(points: list[dict], column: str, name: str) -> list[dict]:
@@ -20,8 +21,8 @@ def _renamed(points: list[dict], column: str, name: str) -> list[dict]:
     return points
 
 
-@router.get("/height-curve", response_model=Curve, responses=NOT_STORED,
-            openapi_extra=query_openapi(Op3HeightCurveQuery))
+@router.get("/height-curve", response_model=Curve, responses=NOT_STORED, summary="OP3: BSB velocity against hip height",
+            openapi_extra=query_openapi(Op3HeightCurveQuery, EXAMPLE))
 async def height_curve(request: Request) -> Response:
     """BSB velocity against hip height (each point with its initial CoM height com_y), initial CoM
     at the BoS centre."""
@@ -37,8 +38,8 @@ async def height_curve(request: Request) -> Response:
     return cached_response(request, cached, "no stored OP3 points for this condition")
 
 
-@router.get("/mass-curve", response_model=Curve, responses=NOT_STORED,
-            openapi_extra=query_openapi(Op3MassCurveQuery))
+@router.get("/mass-curve", response_model=Curve, responses=NOT_STORED, summary="OP3: BSB velocity against object mass",
+            openapi_extra=query_openapi(Op3MassCurveQuery, EXAMPLE | {"com_y": 0.22}))
 async def mass_curve(request: Request) -> Response:
     """BSB velocity against object mass at the stored hip height whose initial CoM height is nearest
     `com_y`, with the sweep's summary and critical mass."""
@@ -58,7 +59,8 @@ async def mass_curve(request: Request) -> Response:
 
 
 @router.get("/basin", response_model=Basin, responses=NOT_STORED,
-            openapi_extra=query_openapi(Op3BasinQuery))
+            summary="OP3: forward and backward BSB against the initial CoM X",
+            openapi_extra=query_openapi(Op3BasinQuery, EXAMPLE))
 async def basin(request: Request) -> Response:
     """Forward and backward BSB velocity against the initial CoM X."""
     query, store = read_query(request, Op3BasinQuery), request.app.state.store
@@ -73,8 +75,8 @@ async def basin(request: Request) -> Response:
     return cached_response(request, cached, "no stored OP3 basin for this condition")
 
 
-@router.get("/point", response_model=PointResult, responses=NOT_STORED,
-            openapi_extra=query_openapi(Op3PointQuery))
+@router.get("/point", response_model=PointResult, responses=NOT_STORED, summary="OP3: one stored point",
+            openapi_extra=query_openapi(Op3PointQuery, EXAMPLE | {"nearest": True}))
 async def point(request: Request) -> Response:
     """One stored OP3 solution with its trajectory and pose."""
     return point_response(request, read_query(request, Op3PointQuery), "no stored OP3 solution for this condition")

@@ -15,6 +15,7 @@ from .routes_bsb import NOT_STORED
 from .schemas import Curve, PointResult, ReducedCurveQuery, ReducedPointQuery
 
 router = APIRouter(prefix="/api", tags=["bsb"])
+CURVE_EXAMPLE = {"model": "reduced", "torque_scale": 0.5, "bos_scale": 1.0, "direction": "forward"}
 
 
 @lru_cache(maxsize=4096)
@@ -25,7 +26,8 @@ def _curve_keys(query: BaseModel) -> tuple[dict, tuple]:
 
 
 @router.get("/bsb/curve", response_model=Curve, responses=NOT_STORED,
-            openapi_extra=query_openapi(ReducedCurveQuery))
+            summary="Reduced model: BSB velocity against object mass",
+            openapi_extra=query_openapi(ReducedCurveQuery, CURVE_EXAMPLE))
 async def curve(request: Request) -> Response:
     """BSB velocity against object mass of one (torque scale, BoS scale, direction) with the summary:
     transition (refined and analytic), critical and max feasible mass, peak velocity."""
@@ -35,8 +37,8 @@ async def curve(request: Request) -> Response:
     return cached_response(request, cached, "no stored curve for this condition")
 
 
-@router.get("/bsb/point", response_model=PointResult, responses=NOT_STORED,
-            openapi_extra=query_openapi(ReducedPointQuery))
+@router.get("/bsb/point", response_model=PointResult, responses=NOT_STORED, summary="Reduced model: one stored point",
+            openapi_extra=query_openapi(ReducedPointQuery, CURVE_EXAMPLE | {"mass": 0.6, "nearest": True}))
 async def point(request: Request) -> Response:
     """One stored reduced-model solution with its trajectory and pose."""
     return point_response(request, read_query(request, ReducedPointQuery), "no stored solution for this condition")

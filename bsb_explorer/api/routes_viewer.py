@@ -7,14 +7,14 @@ its frame connected with (`?view=<key>`), so one page's selection never moves an
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Body, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from .deps import HINT, OrjsonResponse, StoreDep, query_openapi, read_query
-from .schemas import Missing, SingleSolve, ViewerQuery
+from .schemas import SOLVE_EXAMPLES, Missing, SingleSolve, ViewerQuery
 
 router = APIRouter(prefix="/api/viewer", tags=["viewer"])
 
@@ -31,6 +31,7 @@ class ViewerState(BaseModel):
     token_required: bool = Field(description="whether the frame must connect with ?token=<the write token>")
 
 
+VIEW_EXAMPLE = {"view": "k3Jx9QvR2mT7LwPa"}
 NO_VIEWER = {404: {"model": Missing, "description": "this server runs no 3D view, or the motion is not stored"}}
 
 
@@ -43,7 +44,8 @@ def _no_viewer() -> Response:
     return OrjsonResponse({"detail": "this server runs no 3D view"}, status_code=404)
 
 
-@router.get("", response_model=ViewerState, responses=NO_VIEWER, openapi_extra=query_openapi(ViewerQuery))
+@router.get("", response_model=ViewerState, responses=NO_VIEWER, summary="Where the 3D view listens and what it shows",
+            openapi_extra=query_openapi(ViewerQuery, VIEW_EXAMPLE))
 def viewer_state(request: Request) -> Response:
     """The viewer's address (the page embeds it) and the motion the `view` shows."""
     query = read_query(request, ViewerQuery)
@@ -51,9 +53,11 @@ def viewer_state(request: Request) -> Response:
     return _no_viewer() if viewer is None else OrjsonResponse(_state(viewer, query.view))
 
 
-@router.post("/select", response_model=ViewerState, openapi_extra=query_openapi(ViewerQuery),
+@router.post("/select", response_model=ViewerState, summary="Show a stored motion in a page's 3D view",
+             openapi_extra=query_openapi(ViewerQuery, VIEW_EXAMPLE),
              responses={**NO_VIEWER, 409: {"model": Missing, "description": "stored, but infeasible: no motion"}})
-def select(body: ViewerSelect, request: Request, store: StoreDep) -> Response:
+def select(body: Annotated[ViewerSelect, Body(openapi_examples={"reduced": SOLVE_EXAMPLES["reduced point"]})],
+           request: Request, store: StoreDep) -> Response:
     """Show the stored motion of one condition in the page's view (`view`), looping from its start."""
     query = read_query(request, ViewerQuery)
     viewer = request.app.state.viewer

@@ -184,6 +184,22 @@ SolveRequest = Annotated[
 ]
 
 
+# The bodies POST /api/solves documents (OpenAPI `openapi_examples`).
+SOLVE_EXAMPLES = {
+    "reduced point": {"summary": "one reduced-model point", "value": {
+        "model": "reduced",
+        "condition": {"torque_scale": 0.5, "bos_scale": 1.0, "mass": 0.33, "direction": "forward"}}},
+    "reduced sweep": {"summary": "a reduced-model sweep over the object mass", "value": {
+        "model": "reduced", "sweep": True,
+        "condition": {"torque_scale": 0.5, "bos_scale": 1.0, "direction": "forward"}}},
+    "op3 point": {"summary": "one OP3 point", "value": {
+        "model": "op3", "condition": {"mass": 0.5, "hip_height": 0.19, "step_length": 0.0, "com_x": None,
+                                      "direction": "forward", "masses": "paper"}}},
+    "lifting": {"summary": "one lifting optimisation", "value": {
+        "model": "lifting", "condition": {"task": "hold", "mass": 0.6, "constraint": "bsb"}}},
+}
+
+
 # The secret a submitter holds for its jobs (as POST /api/solves returns it): URL-safe base64 text.
 OwnerSecret = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{16,64}$")]
 
