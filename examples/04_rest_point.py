@@ -22,7 +22,6 @@ with httpx.Client(base_url=args.url, timeout=30) as client:
     reply = client.get("/api/bsb/point", params={**asked, "nearest": "true"})
     reply.raise_for_status()
     point = reply.json()
-    distance = point["nearest"]["distance"] if point["nearest"] else 0.0
-    print(f"nearest stored mass: {point['condition']['mass']:.4f} kg (distance {distance:.4f})")
+    print(f"nearest stored mass: {point['condition']['mass']:.4f} kg (distance {point['nearest']['distance']:.4f})")
     print(f"BSB velocity there: {point['velocity']:.4f} m/s ({point['status']})")
     print(f"trajectory: {len(point['trajectory']['t'])} samples over {point['trajectory']['t'][-1]:.3f} s")

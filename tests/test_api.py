@@ -99,7 +99,9 @@ def test_a_missed_point_is_404_naming_the_stored_grid(client):
 
 def test_nearest_answers_the_nearest_stored_point_and_its_distance(client, solved):
     exact = client.get("/api/bsb/point", params={**CURVE, "mass": 0.5, "nearest": "true"}).json()
-    assert exact["nearest"] is None and exact["velocity"] == solved[1]["velocity"]
+    assert exact["nearest"] == {"condition": exact["condition"], "distance": 0.0}
+    assert exact["velocity"] == solved[1]["velocity"]
+    assert client.get("/api/bsb/point", params={**CURVE, "mass": 0.5}).json()["nearest"] is None
     near = client.get("/api/bsb/point", params={**CURVE, "mass": 0.6000001, "nearest": "true"}).json()
     assert near["condition"]["mass"] == 0.5 and near["velocity"] == solved[1]["velocity"]
     assert near["nearest"] == {"condition": near["condition"], "distance": pytest.approx(0.1000001)}

@@ -99,13 +99,12 @@ def point_shape(result: dict | None, nearest: dict | None = None) -> dict | None
 
 
 def point_response(request: Request, query: BaseModel, missing: str) -> Response:
-    """The stored point of a point query (cached); with `nearest`, the nearest stored one when it is
-    missing; else 404 with the hint and the stored grid about it."""
+    """The stored point of a point query (cached); with `nearest`, the nearest stored one and its
+    distance (0 when this one is stored); else a miss is 404 with the hint and the stored grid about it."""
     store: Store = request.app.state.store
     condition = registry.get(query.model).condition.model_validate(query.model_dump(exclude={"nearest"}))
     key, cache_key = _result_keys(condition)
-    cached = request.app.state.cache.json(cache_key, key, lambda: point_shape(store.get_result(condition)))
-    if cached.body is None and query.nearest:
+    if query.nearest:
         def build() -> dict | None:
             found = store.nearest(condition)
             if found is None:
@@ -115,7 +114,9 @@ def point_response(request: Request, query: BaseModel, missing: str) -> Response
 
         # Any new point of this model may be nearer, so any write of it drops the answer.
         cached = request.app.state.cache.json(("nearest", *cache_key), {"model": condition.model}, build)
-    if cached.body is None and not query.nearest:
+        return cached_response(request, cached, missing)
+    cached = request.app.state.cache.json(cache_key, key, lambda: point_shape(store.get_result(condition)))
+    if cached.body is None:
         return OrjsonResponse({"detail": missing, "hint": HINT, "stored_grid": store.stored_grid(condition)},
                               status_code=404)
     return cached_response(request, cached, missing)

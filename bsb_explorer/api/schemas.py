@@ -271,7 +271,7 @@ class PointResult(BaseModel):
     warm_start: dict[str, Any] | None = Field(description="OP3: the primal point it was warm-started from")
     pose: dict[str, Any] | None = Field(description="joint names and the pose at onset")
     trajectory: dict[str, Any] | None = Field(description="the motion (docs/CONTRACTS.md)")
-    nearest: Nearest | None = Field(description="nearest=true only: the stored condition and its distance")
+    nearest: Nearest | None = Field(description="nearest=true only: the stored condition and its distance (0: exact)")
 
 
 POINT_KEYS = tuple(PointResult.model_fields)
