@@ -59,9 +59,9 @@ Op3MassCurveQuery = derive(
     com_y=(Annotated[float, Field(ge=0.05, le=0.4, allow_inf_nan=False, description="initial CoM height, m")], 0.22),
 )
 
-# A point lookup may ask for the nearest stored point instead of a 404 when the exact one is missing.
-NEAREST = (bool, Field(False, description="answer the nearest stored point when this one is not stored: the "
-                                          "least largest absolute difference over the numeric fields, among "
+# A point lookup may ask for the nearest stored point, so that a value off the grid is not a 404.
+NEAREST = (bool, Field(False, description="answer the nearest stored point (this one when stored), by the "
+                                          "largest absolute difference over the numeric fields, among the "
                                           "points whose text and null fields match exactly"))
 
 
