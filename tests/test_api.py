@@ -303,6 +303,9 @@ def test_page_and_plotly_are_served(client):
     assert page.status_code == 200 and "viewer_frame" in page.text
     # Asks the browser to run the page apart from the 3D view's origin (see api.app.PageFiles).
     assert page.headers["origin-agent-cluster"] == "?1"
+    # Its entry module, which the browser runs only when it is served as JavaScript.
+    entry = client.get("/main.js")
+    assert entry.status_code == 200 and entry.headers["content-type"].startswith("text/javascript")
 
 
 def test_every_operation_has_a_written_summary_and_every_body_an_example(client):

@@ -68,16 +68,21 @@ def _brief(error: dict) -> dict:
 
 
 class PageFiles(StaticFiles):
-    """The page's files, asking the browser for an origin-keyed agent cluster (Origin-Agent-Cluster).
+    """The page's files (its scripts as JavaScript), asking the browser for an origin-keyed agent cluster
+    (Origin-Agent-Cluster).
 
     The 3D view is another origin of the same site (the viewer's port), which Chromium would otherwise
     run in the page's renderer process: viser's WebGL drawing then shares the charts' main thread. With
     the page's origin keyed on its own, the viewer frame gets a process of its own.
     """
 
-    def file_response(self, *args: Any, **kwargs: Any) -> Response:
-        response = super().file_response(*args, **kwargs)
+    def file_response(self, full_path: Any, *args: Any, **kwargs: Any) -> Response:
+        response = super().file_response(full_path, *args, **kwargs)
         response.headers["Origin-Agent-Cluster"] = "?1"
+        # The page is ES modules, which browsers refuse unless served as JavaScript; the type guessed
+        # from the host's tables (/etc/mime.types, the Windows registry) need not say so.
+        if isinstance(response, FileResponse) and Path(full_path).suffix == ".js":
+            response.headers["Content-Type"] = "text/javascript; charset=utf-8"
         return response
 
 
