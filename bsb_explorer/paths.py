@@ -24,7 +24,7 @@ def _resource(name: str) -> Path:
 
 
 def static_dir() -> Path:
-    """The page: index.html, app.js, style.css."""
+    """The page: index.html, its ES modules (main.js the entry), style.css."""
     return _resource("static")
 
 

@@ -72,7 +72,7 @@ def selected_mark(page, panel: str) -> dict:
 
 def undrawn_traces(page) -> dict:
     """Panels whose SVG lacks some of their traces: a slider move animates a few traces of a chart,
-    and plotly clears those it is not given in some layouts (see moveMarks in static/app.js)."""
+    and plotly clears those it is not given in some layouts (see moveMarks in static/render.js)."""
     return page.evaluate("""(ids) => Object.fromEntries(ids.map((id) => document.getElementById(id))
         .filter((gd) => gd.data && gd.querySelectorAll('g.trace').length !== gd.data.length)
         .map((gd) => [gd.id, [gd.querySelectorAll('g.trace').length, gd.data.length]]))""", ALL_PANELS)

@@ -1,0 +1,111 @@
+/* Building blocks of the figures: colours, layout and axes, marks, and the BSB-vs-mass chart. */
+import { fmt } from "./util.js";
+
+export const COLORS = {
+  cop: "#4c78a8", both: "#9d6bb0", torque: "#e45756", speed: "#f2b447", other: "#9aa3ad", infeasible: "#e6e8eb",
+  lipm: "#222", copMargin: "#8c564b", selected: "#111", basin0: "#9ecae1", basin: "#fdae6b",
+};
+export const ACTIVE_LABEL = {
+  cop: "CoP bound", both: "CoP + torque", torque: "torque limit", speed: "joint speed limit", other: "other limit",
+  infeasible: "infeasible",
+};
+
+/* A viridis-like ramp that stops short of viridis' pale yellow, which is unreadable on white. */
+const RAMP = [[0, [68, 1, 84]], [0.28, [59, 82, 139]], [0.56, [33, 145, 140]], [0.83, [94, 201, 98]], [1, [181, 222, 43]]];
+export const RAMP_SCALE = RAMP.map(([t, c]) => [t, `rgb(${c.join(",")})`]);
+
+/** The ramp's colour at t in [0, 1]. */
+function ramp(t) {
+  const x = Math.min(Math.max(t, 0), 1);
+  const i = Math.max(RAMP.findIndex(([s]) => s >= x), 1);
+  const [[s0, c0], [s1, c1]] = [RAMP[i - 1], RAMP[i]];
+  const f = (x - s0) / (s1 - s0);
+  return `rgb(${c0.map((v, k) => Math.round(v + f * (c1[k] - v))).join(",")})`;
+}
+/** Colours for the members of a family ordered by a parameter value. */
+export const rampOf = (values) => {
+  const lo = Math.min(...values);
+  const span = Math.max(...values) - lo;
+  return (v) => ramp(span > 0 ? (v - lo) / span : 0.4);
+};
+
+export const BASE_LAYOUT = {
+  font: { family: "Inter, system-ui, -apple-system, Segoe UI, sans-serif", size: 12, color: "#24292f" },
+  // Margins that already hold the tick labels, axis titles and legends: automargin stays as a safety
+  // net, but where it has to grow a margin it draws the whole chart a second time.
+  margin: { l: 68, r: 14, t: 44, b: 54 },
+  paper_bgcolor: "#fff",
+  plot_bgcolor: "#fff",
+  hovermode: "closest",
+  hoverlabel: { font: { size: 12 } },
+  legend: { font: { size: 11 }, bgcolor: "rgba(255,255,255,0.85)", bordercolor: "#e1e4e8", borderwidth: 1 },
+  title: { x: 0.01, xanchor: "left", font: { size: 14 } },
+};
+// Tick labels may overflow the chart's div ("allow"): automargin keeps them inside anyway, and the
+// default check measures every label, a forced layout each, which took a fifth of the first render.
+const AXIS = { gridcolor: "#eef0f3", zerolinecolor: "#c9ced6", linecolor: "#c9ced6", ticks: "outside", automargin: true,
+  ticklabeloverflow: "allow" };
+export const axis = (title, extra = {}) => ({ ...AXIS, title: { text: title, standoff: 6 }, ...extra });
+/** A horizontal legend under the x axis title, so it never hides the curves. */
+export const LEGEND_BELOW = { ...BASE_LAYOUT.legend, orientation: "h", x: 0, xanchor: "left", y: -0.2, yanchor: "top", borderwidth: 0,
+  entrywidth: 0.25, entrywidthmode: "fraction" };
+
+export function layout(title, extra = {}) {
+  return { ...BASE_LAYOUT, title: { ...BASE_LAYOUT.title, text: title }, ...extra };
+}
+
+/** A vertical marker line at x across the plot (paper coordinates in y). */
+export const vline = (x, color = COLORS.selected, dash = "dot", xref = "x") => ({
+  type: "line", xref, yref: "paper", x0: x, x1: x, y0: 0, y1: 1, line: { color, width: 1.2, dash },
+});
+
+/* Marks: what follows the selection within unchanged data (the selected point, the selected mass, the
+ * selected curve). They are the last `marks` traces of a figure, so that a slider move only moves them
+ * (moveMarks): plotly replots a whole chart for any edit of a shape, and a chart takes 20-60 ms to
+ * replot. Plotly.animate clears what it is given no trace of: whole subplots, and traces of other
+ * types than those given. So a chart with several subplots has a mark in each, and moveMarks hands
+ * over the traces that are not scatter traces. */
+
+/** [min, max] of values, or nulls (nothing drawn) when there are none. */
+export function extent(values) {
+  const v = values.filter((x) => x !== null && x !== undefined && Number.isFinite(x));
+  return v.length ? [Math.min(...v), Math.max(...v)] : [null, null];
+}
+
+/** The selected mass as a dotted line over the plotted values of one y axis; spanning the data, not
+ * the axis, it leaves the axis range as it is. No hover: a drawing aid, not data (see shownData). */
+export const massLine = (x, [y0, y1], yaxis = "y") => ({
+  type: "scatter", mode: "lines", x: [x, x], y: [y0, y1], yaxis, showlegend: false, hoverinfo: "skip",
+  line: { color: COLORS.selected, width: 1.2, dash: "dot" },
+});
+
+export function emptyFigure(title, message) {
+  return {
+    data: [],
+    layout: layout(title, {
+      xaxis: { visible: false }, yaxis: { visible: false },
+      annotations: [{ text: message, showarrow: false, xref: "paper", yref: "paper", x: 0.5, y: 0.5, font: { color: "#6a737d" } }],
+    }),
+  };
+}
+
+/** Which limit binds at the onset (t = 0) of a point, in the terms of the paper's Table I. */
+export function classify(p) {
+  if (!p.success || p.velocity === null) return "infeasible";
+  const cop = p.active?.cop;
+  const torque = p.active?.torque_t0;
+  if (cop && torque) return "both";
+  if (cop) return "cop";
+  if (torque) return "torque";
+  return p.active?.velocity_limit ? "speed" : "other";
+}
+
+export const bsbAxisTitle = (dir) => (dir === "forward" ? "BSB: max CoM X velocity (m/s)" : "BSB: min CoM X velocity (m/s)");
+export const massAxis = () => axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" });
+
+/** A chart of the BSB against the object mass; its last trace is a selection mark (a caller with more
+ * marks says how many). */
+export function bsbVsMass(title, traces, direction, extra) {
+  return { data: traces, marks: 1, layout: layout(title, { xaxis: massAxis(), yaxis: axis(bsbAxisTitle(direction)), ...extra }) };
+}
+export const scaleLabel = (c) => `τ<sub>UB</sub> ${fmt(c.ts)}·τ<sub>ref</sub>, BoS ${fmt(c.bs)}·BoS<sub>ref</sub>`;

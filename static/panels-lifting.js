@@ -1,0 +1,77 @@
+/* The lifting tasks' panels: Figs. 10, 11 and 13. */
+import { axis, BASE_LAYOUT, COLORS, emptyFigure, layout, rampOf, vline } from "./figures.js";
+import { basinOf, basinOverlays, comStateLayout, LEGEND_BOTTOM_LEFT } from "./panels-op3.js";
+
+/** CoM (x, xdot) of a lifting trajectory; `which` picks the total ("com") or the robot-only CoM. */
+function comState(result, which = "com") {
+  const tr = result.trajectory;
+  const x = tr[which] ?? tr.com;
+  const v = tr[`${which}_vel`] ?? tr.com_vel;
+  return { x: x.map((r) => r[0]), v: v.map((r) => r[0]), t: tr.t };
+}
+
+/** A lifting motion in the CoM state plane, with its standing state (the end of squat-to-stand). */
+function trajectoryTraces(result, name, which, style) {
+  if (!result.trajectory) return [];
+  const c = comState(result, which);
+  // meta names the stored result, so a click on the line can show that motion in the 3D view.
+  const traces = [{ type: "scatter", mode: "lines", name, x: c.x, y: c.v, customdata: c.t, line: style, meta: result.condition,
+    hovertemplate: `${name}<br>t %{customdata:.2f} s<br>CoM X %{x:.3f} m<br>CoM X vel. %{y:.3f} m/s<extra></extra>` }];
+  const st = result.standing_state;
+  if (st) {
+    traces.push({ type: "scatter", mode: "markers", name: `${name}: standing state`, showlegend: false,
+      x: [st.com_x], y: [st.com_xdot], marker: { symbol: "star", size: 12, color: style.color, line: { color: "#fff", width: 1 } },
+      hovertemplate: `standing state at T<sub>1</sub><br>%{x:.3f} m, %{y:.3f} m/s<br>${st.inside_bsb ? "inside" : "outside"} the BSB<extra></extra>` });
+  }
+  return traces;
+}
+
+/** The end of the first phase (squat-to-stand), where the stored trajectory's phase index changes. */
+function phaseEnd(result) {
+  const tr = result.trajectory;
+  const i = tr?.phase?.findIndex((p) => p > 0) ?? -1;
+  return i > 0 ? tr.t[i] : null;
+}
+
+export function fig10(d) {
+  const title = "Fig. 10 · lift-and-hold (0.6 kg) over BSB<sub>(0.6 kg)</sub>";
+  const L = d.lifting;
+  if (!L) return emptyFigure(title, "no lifting results stored");
+  const traces = L.basin6 ? basinOf(L.basin6, 0.6) : [];
+  traces.push(...trajectoryTraces(L.hold, "with the BSB constraint", "com", { color: "#111", width: 2.4 }));
+  traces.push(...trajectoryTraces(L.holdCop, "with a CoP-margin constraint", "com", { color: COLORS.copMargin, width: 2, dash: "dash" }));
+  if (L.basin6 && L.z) traces.push(...basinOverlays(d.state, L.basin6, 0, L.z));
+  return { data: traces, layout: comStateLayout(title, LEGEND_BOTTOM_LEFT) };
+}
+
+export function fig13(d) {
+  const title = "Fig. 13 · lift-and-release (0.6 kg) over BSB<sub>(0 kg)</sub>";
+  const L = d.lifting;
+  if (!L) return emptyFigure(title, "no lifting results stored");
+  const traces = [];
+  if (L.basin0) traces.push(...basinOf(L.basin0, 0));
+  if (L.basin6) traces.push(...basinOf(L.basin6, 0.6, false));
+  traces.push(...trajectoryTraces(L.release, "total CoM", "com", { color: "#111", width: 3 }));
+  if (L.release.trajectory?.robot_com) {
+    traces.push(...trajectoryTraces(L.release, "robot CoM (without the object)", "robot_com", { color: "#6e7781", width: 1.4 }));
+  }
+  return { data: traces, layout: comStateLayout(title, LEGEND_BOTTOM_LEFT) };
+}
+
+export function fig11(d) {
+  const title = "Fig. 11 · joint trajectories of the lift-and-hold with the BSB constraint";
+  const L = d.lifting;
+  if (!L) return emptyFigure(title, "no lifting results stored");
+  const tr = L.hold.trajectory;
+  if (!tr) return emptyFigure(title, "the stored lift-and-hold has no trajectory");
+  // The base translations are metres, not joint angles: Fig. 11 shows the rotations.
+  const shown = tr.joint_names.map((n, j) => [n, j]).filter(([n]) => n !== "base_x" && n !== "base_z");
+  const color = rampOf(shown.map((_, i) => i));
+  const traces = shown.map(([n, j], i) => ({ type: "scatter", mode: "lines", name: n, x: tr.t, y: tr.q.map((r) => r[j]),
+    line: { color: color(i), width: 1.8 }, hovertemplate: `${n}<br>t %{x:.2f} s<br>q %{y:.3f} rad<extra></extra>` }));
+  const t1 = phaseEnd(L.hold);
+  return { data: traces, layout: layout(title, {
+    xaxis: axis("time t (s)"), yaxis: axis("joint angle q (rad)"),
+    shapes: t1 ? [vline(t1, "#6e7781", "dash")] : [],
+    legend: { ...BASE_LAYOUT.legend, x: 1.01, xanchor: "left", y: 1 }, margin: { ...BASE_LAYOUT.margin, r: 140 } }) };
+}

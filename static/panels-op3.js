@@ -1,0 +1,188 @@
+/* The OP3 humanoid's panels, Figs. 6 to 9, and the basins and pendulum criteria the lifting panels reuse. */
+import { FOOT_LENGTH, G } from "./catalogue.js";
+import { axis, BASE_LAYOUT, bsbAxisTitle, bsbVsMass, COLORS, emptyFigure, extent, layout, massLine, RAMP_SCALE, rampOf } from "./figures.js";
+import { fmt, interp } from "./util.js";
+
+const slLabel = (sl) => (sl > 0 ? `sl = ${fmt(sl / FOOT_LENGTH, 1)} fl (BoS ${fmt(1 + sl / FOOT_LENGTH, 1)} fl)` : "sl = 0 (BoS = fl)");
+
+/** The LIPM capture bound and its CoP-margin variant for a pose: v = sqrt(g/z) (x_edge - x). */
+function pendulumBound(z, xEdge, x) {
+  return Math.sqrt(G / z) * (xEdge - x);
+}
+
+/** The reduced-order criteria switched on: [name, share of the half BoS the CoP may use, colour, dash]. */
+function criteria(s) {
+  const out = [];
+  if (s.overlay_lipm) out.push(["LIPM capture bound", 1, COLORS.lipm, "dash"]);
+  if (s.overlay_cop) out.push([`CoP margin ${fmt(s.cop_margin, 1)} %`, s.cop_margin / 100, COLORS.copMargin, "dashdot"]);
+  return out;
+}
+
+/** The criteria over Fig. 6: their bound for a push from the BoS centre, at each CoM height. */
+function heightOverlays(s, sl, zs, axisIds) {
+  const half = 0.5 * (FOOT_LENGTH + sl);
+  const sign = s.direction === "forward" ? 1 : -1;
+  return criteria(s).map(([name, share, color, dash]) => ({
+    type: "scatter", mode: "lines", name, legendgroup: name, showlegend: axisIds.x === "x",
+    x: zs, y: zs.map((z) => sign * pendulumBound(z, half * share, 0)), xaxis: axisIds.x, yaxis: axisIds.y,
+    line: { color, dash, width: 1.6 }, hovertemplate: `${name}<br>z %{x:.3f} m, %{y:.3f} m/s<extra></extra>`,
+  }));
+}
+
+/** Figs. 6 and 8: a quantity of the OP3 BSB points vs CoM height, one curve per mass, per step length. */
+function op3HeightFigure(d, title, yTitle, value, withOverlays) {
+  const s = d.state;
+  const o = d.op3;
+  if (!o.stepLengths.length) return emptyFigure(title, "no OP3 results stored");
+  const color = rampOf(o.masses);
+  const traces = [];
+  const n = o.stepLengths.length;
+  const axesOf = (k) => ({ x: k ? `x${k + 1}` : "x", y: k ? `y${k + 1}` : "y" });
+  /** The curve of the i-th mass for step length k: thin, or drawn over them when it is the selected mass. */
+  const curveTrace = (k, i, selected) => {
+    const sl = o.stepLengths[k];
+    const m = o.masses[i];
+    const pts = o.curves[sl][i].points.filter((p) => p.success !== false && value(p) !== null && value(p) !== undefined);
+    return {
+      type: "scatter", mode: "lines+markers", name: `${selected ? "selected: " : ""}${fmt(m, 1)} kg`, showlegend: false,
+      x: pts.map((p) => p.com_y), y: pts.map(value), xaxis: axesOf(k).x, yaxis: axesOf(k).y,
+      customdata: pts.map((p) => [m, p.hip_height, sl]),
+      line: { color: color(m), width: selected ? 3.2 : 1.3 }, marker: { size: selected ? 5 : 2.5, color: color(m) },
+      opacity: selected ? 1 : 0.75,
+      hovertemplate: `m<sub>object</sub> ${fmt(m, 2)} kg<br>CoM Y %{x:.3f} m<br>%{y:.3f}<br>hip %{customdata[1]:.4f} m<extra>${slLabel(sl)}</extra>`,
+    };
+  };
+  o.stepLengths.forEach((sl, k) => {
+    const ids = axesOf(k);
+    o.masses.forEach((_, i) => traces.push(curveTrace(k, i, false)));
+    if (withOverlays) {
+      const zs = o.curves[sl][0].points.map((p) => p.com_y).sort((a, b) => a - b);
+      traces.push(...heightOverlays(s, sl, zs, ids));
+    }
+  });
+  // The masses are many and ordered, so a colour bar names them better than a legend would.
+  traces.push({ type: "scatter", mode: "markers", x: [null], y: [null], showlegend: false, hoverinfo: "skip",
+    marker: { color: o.masses, cmin: Math.min(...o.masses), cmax: Math.max(...o.masses), colorscale: RAMP_SCALE, showscale: true,
+      colorbar: { title: { text: "m<sub>object</sub> (kg)", side: "right" }, thickness: 12, len: 0.9, x: 1.01 } } });
+  // Marks: the selected mass's curve in each subplot.
+  const selected = o.masses.indexOf(o.mass);
+  if (selected >= 0) o.stepLengths.forEach((_, k) => traces.push(curveTrace(k, selected, true)));
+  const extra = { grid: { rows: 1, columns: n, pattern: "independent" }, annotations: [] };
+  o.stepLengths.forEach((sl, k) => {
+    const suffix = k ? String(k + 1) : "";
+    extra[`xaxis${suffix}`] = axis("CoM Y position (m)");
+    extra[`yaxis${suffix}`] = axis(k ? "" : yTitle);
+    extra.annotations.push({ text: slLabel(sl), showarrow: false, xref: `x${suffix} domain`, yref: `y${suffix} domain`,
+      x: 0.02, y: 1.0, xanchor: "left", yanchor: "bottom", font: { size: 11, color: "#57606a" } });
+  });
+  return { data: traces, marks: selected >= 0 ? n : 0, layout: layout(title, { ...extra, legend: { ...BASE_LAYOUT.legend, x: 0.5, xanchor: "right", y: 0.99 },
+    margin: { ...BASE_LAYOUT.margin, r: 100 } }) };
+}
+
+export const fig6 = (d) => op3HeightFigure(d, "Fig. 6 · OP3 BSB vs CoM height for each object mass",
+  bsbAxisTitle(d.state.direction), (p) => p.velocity, true);
+export const fig8 = (d) => op3HeightFigure(d, "Fig. 8 · centroidal angular momentum rate at the onset vs CoM height",
+  "dH<sub>c</sub>/dt(0) (N·m)", (p) => p.momentum_rates?.Hdot ?? null, false);
+
+/** Fig. 7: OP3 BSB vs object mass at a CoM height, with the critical mass per step length. */
+export function fig7(d) {
+  const s = d.state;
+  const o = d.op3;
+  const title = `Fig. 7 · OP3 BSB vs object mass at CoM Y = ${fmt(s.com_y, 3)} m`;
+  if (!o.stepLengths.length) return emptyFigure(title, "no OP3 results stored");
+  const traces = [];
+  const palette = ["#1f77b4", "#d62728", "#2ca02c"];
+  const crit = { x: [], y: [], text: [] };
+  o.stepLengths.forEach((sl, k) => {
+    const c = o.massCurves[k];
+    const pts = c.points.filter((p) => p.success !== false && p.velocity !== null);
+    traces.push({ type: "scatter", mode: "lines+markers", name: slLabel(sl), x: pts.map((p) => p.mass), y: pts.map((p) => p.velocity),
+      customdata: pts.map(() => sl), line: { color: palette[k % 3], width: 2.2 }, marker: { size: 4 },
+      hovertemplate: "m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s<extra>%{fullData.name}</extra>" });
+    const cm = c.summary?.critical_mass ?? c.critical_mass;
+    if (cm !== undefined && cm !== null) {
+      crit.x.push(cm);
+      crit.y.push(c.summary?.peak_velocity ?? interp(pts.map((p) => p.mass), pts.map((p) => p.velocity), cm));
+      crit.text.push(slLabel(sl));
+    }
+  });
+  traces.push({ type: "scatter", mode: "markers", name: "critical mass", x: crit.x, y: crit.y, text: crit.text,
+    marker: { symbol: "circle-open", size: 11, color: "#111", line: { width: 2 } },
+    hovertemplate: "critical mass %{x:.2f} kg<br>%{text}<extra></extra>" });
+  traces.push(massLine(o.mass, extent(traces.flatMap((t) => t.y))));
+  return bsbVsMass(title, traces, s.direction, { legend: { ...BASE_LAYOUT.legend, x: 0.99, xanchor: "right", y: 0.99 } });
+}
+
+/** A basin as one closed polygon (forward boundary out, backward boundary back) and its samples. */
+function basinShape(b) {
+  const f = [...b.forward].sort((p, q) => p.com_x - q.com_x);
+  const k = [...b.backward].sort((p, q) => p.com_x - q.com_x);
+  const v = (p) => p.velocity;
+  return {
+    fx: f.map((p) => p.com_x), fy: f.map(v), bx: k.map((p) => p.com_x), by: k.map(v),
+  };
+}
+
+/** The criteria over a basin: their bounds from the front and rear edges of the BoS across the basin's
+ * CoM X range, for a pendulum of height z (the basin's onset CoM height). */
+export function basinOverlays(s, b, sl, z) {
+  const sh = basinShape(b);
+  const xs = [Math.min(...sh.fx, ...sh.bx), Math.max(...sh.fx, ...sh.bx)];
+  const heel = -FOOT_LENGTH / 2;
+  const toe = sl + FOOT_LENGTH / 2;
+  const centre = (heel + toe) / 2;
+  return criteria(s).flatMap(([name, share, color, dash]) => [["front", toe], ["rear", heel]].map(([edge, x], k) => ({
+    type: "scatter", mode: "lines", name, legendgroup: name, showlegend: k === 0, x: xs,
+    y: xs.map((xc) => pendulumBound(z, centre + share * (x - centre), xc)), line: { color, dash, width: 1.6 },
+    hovertemplate: `${name} (${edge} edge)<br>%{x:.3f} m, %{y:.3f} m/s<extra></extra>`,
+  })));
+}
+
+/** The layout of a chart in the CoM X - X velocity plane (Figs. 9, 10, 13). */
+export const comStateLayout = (title, legend = { x: 0.99, xanchor: "right", y: 0.99 }) => layout(title, {
+  xaxis: axis("CoM X position (m)"), yaxis: axis("CoM X velocity (m/s)"), legend: { ...BASE_LAYOUT.legend, ...legend },
+});
+export const LEGEND_BOTTOM_LEFT = { x: 0.01, xanchor: "left", y: 0.01, yanchor: "bottom" };
+
+/** A basin as one closed polygon: the unloaded one blue, a loaded one orange; `filled` false draws
+ * its boundary only. */
+export function basinOf(b, mass, filled = true) {
+  const [fill, line] = mass > 0 ? ["rgba(253,174,107,0.30)", "#e6550d"] : ["rgba(158,202,225,0.35)", "#3182bd"];
+  const sh = basinShape(b);
+  const name = `BSB (${fmt(mass, 1)} kg)`;
+  return [{
+    type: "scatter", mode: "lines", name, fill: "toself", fillcolor: filled ? fill : "rgba(0,0,0,0)",
+    x: [...sh.fx, ...sh.bx.slice().reverse(), sh.fx[0]], y: [...sh.fy, ...sh.by.slice().reverse(), sh.fy[0]],
+    line: { color: line, width: 1.6, dash: filled ? "solid" : "dot" },
+    hovertemplate: `${name}<br>CoM X %{x:.3f} m<br>CoM X vel. %{y:.3f} m/s<extra></extra>`,
+  }];
+}
+
+/** Whether a CoM state (x, v) lies inside a basin: between its backward and forward boundaries. */
+export function insideBasin(b, x, v) {
+  const sh = basinShape(b);
+  const hi = interp(sh.fx, sh.fy, x);
+  const lo = interp(sh.bx, sh.by, x);
+  if (hi === null || lo === null) return null;
+  return v <= hi && v >= lo;
+}
+
+export const clicked = { basin: null };
+
+/** Fig. 9: the BSB in the CoM X / X-velocity plane for 0 kg and the selected mass. */
+export function fig9(d) {
+  const s = d.state;
+  const o = d.op3;
+  const title = `Fig. 9 · OP3 basin at hip height ${fmt(s.hip_height, 3)} m, ${slLabel(o.basinStep ?? 0)}`;
+  if (!o.basins) return emptyFigure(title, "no OP3 results stored");
+  const [b0, b] = o.basins;
+  const traces = basinOf(b0, 0);
+  if (o.mass > 0) traces.push(...basinOf(b, o.mass));
+  if (o.basinZ) traces.push(...basinOverlays(s, b, o.basinStep, o.basinZ));
+  if (clicked.basin) {
+    traces.push({ type: "scatter", mode: "markers", name: "tested state", x: [clicked.basin.x], y: [clicked.basin.v],
+      marker: { symbol: "x", size: 12, color: clicked.basin.inside ? "#2da44e" : "#cf222e", line: { width: 2 } },
+      hovertemplate: "tested %{x:.3f} m, %{y:.3f} m/s<extra></extra>" });
+  }
+  return { data: traces, layout: comStateLayout(title) };
+}
