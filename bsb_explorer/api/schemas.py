@@ -207,10 +207,9 @@ OwnerSecret = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{16,64}$")]
 # -- responses (documentation; handlers send pre-serialised bytes) --------------------------------
 
 
-class Point(BaseModel):
-    """One point of a curve: its position along the curve's axis and the solve's outcome."""
+class Outcome(BaseModel):
+    """What one solve found: the BSB velocity, the solver's verdict and the limits at onset."""
 
-    model_config = ConfigDict(extra="allow")
     velocity: float | None = Field(description="BSB velocity at onset, m/s (None where infeasible)")
     success: bool | None
     status: str | None
@@ -218,6 +217,12 @@ class Point(BaseModel):
     solve_time_s: float | None
     active: dict[str, bool] | None = Field(description="which limits are active")
     momentum_rates: dict[str, float] | None = Field(description="Hdot and Ldot_x at onset")
+
+
+class Point(Outcome):
+    """One point of a curve: its position along the curve's axis and the solve's outcome."""
+
+    model_config = ConfigDict(extra="allow")
 
 
 class Curve(BaseModel):
@@ -235,13 +240,18 @@ class Basin(BaseModel):
     condition: dict[str, Any]
 
 
-class Result(BaseModel):
-    """One full stored result (docs/CONTRACTS.md), trajectory and pose included."""
+class Stored(BaseModel):
+    """Which stored result an answer is: its model, condition and solver-settings key."""
 
-    model_config = ConfigDict(extra="allow")
     model: str
     condition: dict[str, Any]
     settings_hash: str
+
+
+class Result(Stored):
+    """One full stored result (docs/CONTRACTS.md), trajectory and pose included."""
+
+    model_config = ConfigDict(extra="allow")
 
 
 class Nearest(BaseModel):
@@ -251,19 +261,10 @@ class Nearest(BaseModel):
     distance: float = Field(description="the largest absolute difference over the numeric fields (0: exact)")
 
 
-class PointResult(BaseModel):
-    """A point lookup's answer, the same top-level keys for every model (null where a model has none)."""
+class PointResult(Outcome, Stored):
+    """A point lookup's answer, the same top-level keys for every model (null where a model has none);
+    `condition` is the stored one (the nearest one with nearest=true)."""
 
-    model: str
-    condition: dict[str, Any] = Field(description="the stored condition (the nearest one with nearest=true)")
-    settings_hash: str
-    velocity: float | None = Field(description="BSB velocity at onset, m/s (None where infeasible)")
-    success: bool | None
-    status: str | None
-    iterations: int | None
-    solve_time_s: float | None
-    active: dict[str, bool] | None = Field(description="which limits are active")
-    momentum_rates: dict[str, float] | None = Field(description="Hdot and Ldot_x at onset")
     mass: float | None = Field(description="reduced: the object mass, kg")
     com_y: float | None = Field(description="OP3: the initial CoM height, m")
     solver: str | None = Field(description="reduced: the NLP method that solved it")
