@@ -25,7 +25,8 @@ SQP_OPTIONS = {
 # set (and, after a failed QP, a broken state) from one NLP into the next, and the SQP converged less
 # often with every sweep (issue 18). So each NLP gets an SQP solver of its own, built from derivative
 # functions made once; without the `nlp_grad` function (only needed for parameter multipliers, which
-# nothing reads) the build costs about 1.5 ms.
+# nothing reads) the build costs about 0.2 ms, and the new QP solver's first, cold QP about 1.8 ms
+# more than a hot-started one (measured).
 FRESH_SQP = {"no_nlp_grad": True, "calc_lam_p": False}
 # IPOPT runs where SQP did not converge, often near the largest feasible mass: expecting infeasibility
 # there makes it detect it in about a third of the iterations, with the same verdicts (measured).
