@@ -7,6 +7,8 @@ package missing from pyproject's list."""
 
 from __future__ import annotations
 
+import ast
+import importlib.metadata
 import json
 import os
 import re
@@ -92,6 +94,50 @@ def test_every_package_of_the_source_is_listed_for_the_wheel():
     listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = {".".join(init.parent.relative_to(ROOT).parts) for init in (ROOT / "bsb_explorer").rglob("__init__.py")}
     assert found <= listed, sorted(found - listed)
+
+
+# Modules the package imports only inside the feature that needs them, declared in an extra.
+EXTRA_IMPORTS = {"distributed": "dask", "playwright": "test"}
+# Import names whose distribution `packages_distributions` cannot name (cmeel-built wheels).
+DISTRIBUTIONS = {"pinocchio": "pin"}
+
+
+def _normal(name: str) -> str:
+    """A distribution name as the package index compares them (PEP 503)."""
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def _requirement_name(requirement: str) -> str:
+    return _normal(re.split(r"[\s\[<>=!~;]", requirement, maxsplit=1)[0])
+
+
+def test_every_module_the_package_imports_is_declared():
+    # A dependency of a dependency (anyio under starlette) is importable here but no promise: an
+    # upgrade of the direct dependency can drop it and a fresh install then fails.
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    declared = {_requirement_name(r) for r in project["dependencies"]}
+    extras = {name: {_requirement_name(r) for r in reqs} for name, reqs in project["optional-dependencies"].items()}
+    providers = importlib.metadata.packages_distributions()
+    imported: dict[str, str] = {}
+    for path in (ROOT / "bsb_explorer").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                modules = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                modules = [node.module]
+            else:
+                continue
+            for module in modules:
+                top = module.split(".")[0]
+                if top not in sys.stdlib_module_names and top != "bsb_explorer":
+                    imported.setdefault(top, str(path.relative_to(ROOT)))
+    undeclared = []
+    for top, where in sorted(imported.items()):
+        names = {_normal(DISTRIBUTIONS.get(top, top))} | {_normal(d) for d in providers.get(top, [])}
+        allowed = extras[EXTRA_IMPORTS[top]] if top in EXTRA_IMPORTS else declared
+        if not names & allowed:
+            undeclared.append(f"{top} ({where})")
+    assert not undeclared, undeclared
 
 
 @pytest.mark.install

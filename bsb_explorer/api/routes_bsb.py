@@ -9,12 +9,11 @@ import typing
 from collections.abc import AsyncIterator, Iterator
 from typing import Literal
 
-import anyio
 import orjson
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, BackgroundTasks, Request
+from fastapi.concurrency import iterate_in_threadpool, run_in_threadpool
 from fastapi.responses import Response, StreamingResponse
 from pydantic.fields import FieldInfo
-from starlette.background import BackgroundTask
 
 from .. import registry
 from ..family import MASS_STEP
@@ -118,11 +117,11 @@ async def _stream(chunks: Iterator[bytes | str], batches: Iterator, slot: _Slot)
     encoding stay off the event loop, and the next chunk is read only once the last is sent, so
     memory stays at one batch."""
     try:
-        while (chunk := await anyio.to_thread.run_sync(next, chunks, None)) is not None:
+        async for chunk in iterate_in_threadpool(chunks):
             yield chunk
     finally:
         slot.release()
-        await anyio.to_thread.run_sync(lambda: (chunks.close(), batches.close()))  # and the export's connection
+        await run_in_threadpool(lambda: (chunks.close(), batches.close()))  # and the export's connection
 
 
 @router.get("/export", summary="Stored points of one model as CSV, JSON or NDJSON",
@@ -152,5 +151,7 @@ async def export(request: Request) -> Response:
     batches = store.export_batches(query.model, filters)
     chunks = {"csv": lambda: csv_chunks(batches, query.model), "json": lambda: _json_chunks(batches),
               "ndjson": lambda: _ndjson_chunks(batches)}[query.format]()
+    release = BackgroundTasks()
+    release.add_task(slot.release)
     return StreamingResponse(_stream(chunks, batches, slot), media_type=EXPORT_TYPES[query.format], headers=headers,
-                             background=BackgroundTask(slot.release))
+                             background=release)
