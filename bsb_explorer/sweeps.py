@@ -124,13 +124,14 @@ def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None,
     values = [curve.capability(curve.best[m]) for m in grid]
 
     # Between grid points near the peak and the transition the curve lies above the chord: a refined
-    # point below it is a worse local optimum, and IPOPT from the same neighbour gives a second opinion
-    # (the better of the two is kept, as for any repeated solve).
+    # point that SQP left below it is a worse local optimum, and IPOPT from the same neighbour gives a
+    # second opinion (the better of the two is kept, as for any repeated solve). Where SQP failed, the
+    # solve has already asked IPOPT.
     def refined(mass: float) -> RawSolution:
         warm = curve.nearest_feasible(mass)
-        value = curve.capability(curve.solve(mass, warm))
+        sol = curve.solve(mass, warm)
         chord = float(np.interp(mass, grid, values))
-        if value is None or value < chord - CHORD_TOL * abs(chord):
+        if sol.solver == "sqpmethod" and curve.capability(sol) < chord - CHORD_TOL * abs(chord):
             curve.solve(mass, warm, sqp=False)
         return curve.best[mass]
 
