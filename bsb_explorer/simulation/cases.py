@@ -8,12 +8,14 @@ from bsb_explorer.simulation import reference, robots, run
 from bsb_explorer.simulation.mjcf import Variant
 
 
-def simulate_reduced(condition: ReducedCondition, velocity_scale: float, variant: Variant = "ideal") -> dict:
-    """Push the reduced mechanism with `velocity_scale` times its BSB and simulate the recovery."""
+def simulate_reduced(condition: ReducedCondition, velocity_scale: float, variant: Variant = "ideal",
+                     bsb=None) -> dict:
+    """Push the reduced mechanism with `velocity_scale` times its BSB and simulate the recovery (`bsb`:
+    the raw solution of `reduced_problem().solve`, else solved here)."""
     from bsb_explorer.problems.reduced_bsb import reduced_problem
 
     mech = reduced_problem().mech
-    push = reference.reduced_push(condition, velocity_scale)
+    push = reference.reduced_push(condition, velocity_scale, bsb)
     spec = robots.reduced_spec(mech, condition.mass, condition.bos_scale * mech.bos_ref)
     return _stamp(run.simulate_push(spec, push, variant), condition, velocity_scale)
 

@@ -102,8 +102,9 @@ def widest_margin_plan(problem, args: tuple, bsb, qdot0: np.ndarray):
     return best
 
 
-def reduced_push(condition: ReducedCondition, k: float) -> Push:
-    """The push of k times the BSB for a reduced condition; raises ValueError if there is no BSB."""
+def reduced_push(condition: ReducedCondition, k: float, bsb=None) -> Push:
+    """The push of k times the BSB for a reduced condition (`bsb`: its raw solution, else solved
+    here); raises ValueError if there is no BSB."""
     from bsb_explorer.models.reduced import initial_pose
     from bsb_explorer.problems.reduced_bsb import reduced_problem
 
@@ -111,7 +112,7 @@ def reduced_push(condition: ReducedCondition, k: float) -> Push:
     mech = problem.mech
     args = (condition.torque_scale * mech.tau_ref, condition.bos_scale * mech.bos_ref, condition.mass,
             condition.direction)
-    bsb = problem.solve(*args)
+    bsb = problem.solve(*args) if bsb is None else bsb
     if not bsb.success:
         raise ValueError(f"no BSB for this condition ({bsb.status}): nothing to push against")
     times = servo_times(problem.disc.duration)

@@ -58,14 +58,19 @@ def confusion(rows: Iterable[dict]) -> dict:
 # --- the reduced mechanism ---------------------------------------------------------------------------
 def _reduced_point(args: tuple) -> dict:
     from bsb_explorer.conditions import ReducedCondition
+    from bsb_explorer.problems.reduced_bsb import reduced_problem
     from bsb_explorer.simulation import cases
 
     fields, variant = args
     condition = ReducedCondition(**fields)
-    try:
-        out = largest_balancing(lambda k: cases.simulate_reduced(condition, k, variant))
-    except ValueError as err:  # no BSB: nothing to validate
-        return {"condition": condition.key(), "variant": variant, "error": str(err)}
+    problem = reduced_problem()
+    mech = problem.mech
+    # once per condition: every push of it starts from this solution
+    bsb = problem.solve(condition.torque_scale * mech.tau_ref, condition.bos_scale * mech.bos_ref, condition.mass,
+                        condition.direction)
+    if not bsb.success:
+        return {"condition": condition.key(), "variant": variant, "error": f"no BSB ({bsb.status})"}
+    out = largest_balancing(lambda k: cases.simulate_reduced(condition, k, variant, bsb=bsb))
     return {"condition": condition.key(), "variant": variant, **out}
 
 
