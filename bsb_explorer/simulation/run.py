@@ -70,8 +70,7 @@ class Simulation:
     def set_gains(self, push: Push) -> None:
         """PD gains from the joint inertias of the current pose (`controller.gains`)."""
         full = full_mass_matrix(self.model, self.data)
-        dofs = self.model.jnt_dofadr[self.model.actuator_trnid[:, 0]]
-        self.kp, self.kd = controller.gains(np.diag(full)[dofs])
+        self.kp, self.kd = controller.gains(np.diag(full)[self.joint_dofs])
 
     def track(self, ref: Reference, ticks: int, push: Push, on_tick=None) -> int:
         """Run `ticks` servo periods tracking `ref`; `on_tick(i)` is called before each step and may
