@@ -212,12 +212,16 @@ def cmd_validate(args: argparse.Namespace) -> None:
             grid[flag] = tuple(float(v) for v in getattr(args, flag).split(","))
         except ValueError:
             raise BadInput(f"--{flag.replace('_', '-')}: a comma-separated list of numbers") from None
+    if args.model == "op3":
+        conditions = validate.op3_conditions(grid["hip_heights"], grid["object_masses"], grid["step_lengths"])
+        flags = {"mass": "--object-masses", "hip_height": "--hip-heights", "step_length": "--step-lengths"}
+        for fields in conditions:  # here, not in a worker: a bad value is an exit 2 naming its flag
+            _condition(Op3Condition, fields, flags)
     bar, update = _progress_bar(f"validate {args.model}")
     with bar:
         if args.model == "reduced":
             sweep = validate.validate_reduced(args.variant, args.mass_step, args.workers, update)
         else:
-            conditions = validate.op3_conditions(grid["hip_heights"], grid["object_masses"], grid["step_lengths"])
             sweep = validate.validate_op3(args.variant, conditions, args.workers, update)
     document = {"model": args.model, "variant": args.variant, **sweep}
     if args.db:
