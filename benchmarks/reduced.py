@@ -16,7 +16,7 @@ from multiprocessing import get_context
 
 import numpy as np
 
-from bsb_explorer.problems.reduced_bsb import ReducedBSB
+from bsb_explorer.problems.reduced_bsb import RawSolution, ReducedBSB, reduced_problem
 from bsb_explorer.sweeps import TABLE1, sweep_reduced
 
 
@@ -72,6 +72,38 @@ def table1_twice_in_the_same_workers(workers: int = 2) -> None:
                   f"({sum(n for _, n in rows)} NLPs, longest sweep {max(w for w, _ in rows):.2f} s)")
 
 
+def where_the_time_goes() -> None:
+    """Every NLP of a wide sweep and of Table I in this process, by how it ended: the SQP answer, an IPOPT
+    fallback, or an infeasibility verdict (every attempt failed)."""
+    problem, solves = reduced_problem(), []
+    solve = problem.solve
+
+    def recorded(*args, **kwargs) -> RawSolution:
+        solves.append(solve(*args, **kwargs))
+        return solves[-1]
+
+    problem.solve = recorded  # the sweeps call the shared problem's solve
+    try:
+        for label, conditions in (("sweep_reduced(1.5, 1)", [(1.5, 1.0)]), ("Table I, one process", TABLE1)):
+            solves.clear()
+            for condition in conditions:
+                sweep_reduced(*condition)
+            kinds = Counter()
+            seconds = Counter()
+            for sol in solves:
+                kind = "SQP" if sol.solver == "sqpmethod" else "IPOPT fallback" if sol.success else "verdict"
+                kinds[kind] += 1
+                seconds[kind] += sol.solve_time_s
+            figures = ", ".join(f"{k} {kinds[k]} NLPs {seconds[k]:.2f} s" for k in ("SQP", "IPOPT fallback", "verdict"))
+            print(f"{label}: {figures}")
+        # A rescue: IPOPT from the neighbour said infeasible, IPOPT from rest then solved it.
+        rescued = sum(1 for sol in solves if sol.success and len(sol.attempts) == 3)
+        warm_infeasible = sum(1 for sol in solves if len(sol.attempts) >= 2 and sol.attempts[1] != "Solve_Succeeded")
+        print(f"Table I: IPOPT from rest rescued {rescued} of {warm_infeasible} solves IPOPT from the neighbour failed")
+    finally:
+        del problem.solve
+
+
 def main() -> None:
     start = time.perf_counter()
     problem = ReducedBSB()
@@ -93,6 +125,8 @@ def main() -> None:
     for condition in ((1.5, 1.0), (1.0, 1.5), (0.7, 0.8)):
         sweep, wall = timed_sweep(*condition)
         print(f"  sweep_reduced{condition}: {wall:5.2f} s, {len(sweep['solve_times_s'])} NLPs")
+    print()
+    where_the_time_goes()
     print()
     table1_twice_in_the_same_workers()
 

@@ -60,7 +60,7 @@ def test_one_reduced_point_is_bitwise_the_same_between_other_solves(reduced):
     after = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6)
     again_from_neighbour = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6, warm=warm)
     for a, b in ((before, after), (from_neighbour, again_from_neighbour)):
-        assert (a.solver, a.iterations, a.status) == (b.solver, b.iterations, b.status)
+        assert (a.solver, a.iterations, a.status, a.attempts) == (b.solver, b.iterations, b.status, b.attempts)
         assert np.array_equal(a.x, b.x)
 
 

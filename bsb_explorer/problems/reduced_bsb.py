@@ -69,6 +69,7 @@ class RawSolution:
     iterations: int
     solve_time_s: float
     params: dict = field(default_factory=dict)
+    attempts: tuple[str, ...] = ()  # every attempt's return status, in order (SQP, IPOPT warm, IPOPT cold)
 
 
 class ReducedBSB:
@@ -214,12 +215,13 @@ class ReducedBSB:
         if warm is not None:
             attempts.append((self._ipopt, x0, {}))
         attempts.append((self._ipopt, self.static_guess(q0), {}))
-        iterations = 0
+        iterations, statuses = 0, []
         for solver, guess, extra in attempts:
             with quiet_stdout():
                 out = solver(x0=guess, **extra, **args)
             stats = solver.stats()
             iterations += int(stats["iter_count"])
+            statuses.append(str(stats["return_status"]))
             if stats["success"]:
                 break
         elapsed = time.perf_counter() - start
@@ -234,6 +236,7 @@ class ReducedBSB:
             iterations=iterations,
             solve_time_s=elapsed,
             params={"torque_ub": torque_ub, "bos": bos, "m_object": m_object, "direction": direction},
+            attempts=tuple(statuses),
         )
 
     # --- evaluation ---------------------------------------------------------------------------
