@@ -330,10 +330,10 @@ def solve_task(task: Task, mass: float, constraint: Constraint, points: dict,
     judges) to this value, to test the basin's prediction that stabilisation fails beyond it.
     """
     spec = TASKS[task]
-    basin_mass = 0.0 if spec.release else float(mass)
+    bsb_mass = basin_mass(task, mass)
     planes = basin_half_planes(points)
     result = {"model": "lifting", "velocity": None, "T1": spec.t1, "T2": spec.t2, "settings": settings(),
-              "basin": {"mass": basin_mass, "hip_height": STAND_HIP_HEIGHT, "com": "robot" if spec.release else "total",
+              "basin": {"mass": bsb_mass, "hip_height": STAND_HIP_HEIGHT, "com": "robot" if spec.release else "total",
                         "points": points, "half_planes": planes.to_dict() if planes else None}}
     if probe_velocity is not None:
         result["probe_velocity"] = float(probe_velocity)
@@ -363,7 +363,7 @@ def solve_task(task: Task, mass: float, constraint: Constraint, points: dict,
                                           np.array([probe_velocity, -probe_velocity, 1.0, 1.0]))
     else:
         judge = planes or HalfPlanes(np.zeros((N_HALF_PLANES, 2)), np.ones(N_HALF_PLANES))
-    params = {"duration": spec.t1, "mass": mass, "bsb_mass": basin_mass, "normals": judge.normals,
+    params = {"duration": spec.t1, "mass": mass, "bsb_mass": bsb_mass, "normals": judge.normals,
               "offsets": judge.offsets, "cop_margin": margin}
     x0 = lift.join(_blend(z_squat, z_stand, lift.n), np.full((lift.n, 3), 0.5))
     x1, stats1 = _solve(lift, x0, box, params, {} if use_bsb else {"bsb": (-np.inf, np.inf)})
