@@ -41,11 +41,6 @@ class Suite:
         return [dict(zip(names, values)) for values in itertools.product(*self.grid.values())]
 
 
-def suites() -> dict[str, Suite]:
-    """The grid of every registered family that has one, by name."""
-    return {f.name: Suite(f.name, f.suite) for f in registry.families() if f.suite}
-
-
 def suite_names() -> tuple[str, ...]:
     """What `precompute(suite=...)` accepts: every registered family, or "all"."""
     return (*registry.names(), "all")
