@@ -92,6 +92,13 @@ def result_response(request: Request, condition: Any, missing: str) -> Response:
     return cached_response(request, cached, missing)
 
 
+@lru_cache(maxsize=4096)
+def _point_keys(query: BaseModel) -> tuple[Any, dict, tuple]:
+    """A (frozen, hashable) point query's condition, with its `_result_keys`, worked out once."""
+    condition = registry.get(query.model).condition.model_validate(query.model_dump(exclude={"nearest"}))
+    return (condition, *_result_keys(condition))
+
+
 def point_shape(result: dict | None, nearest: dict | None = None) -> dict | None:
     """A stored point as every model's point lookup answers it: the keys of `PointResult`, null where
     this model's results have none."""
@@ -102,8 +109,7 @@ def point_response(request: Request, query: BaseModel, missing: str) -> Response
     """The stored point of a point query (cached); with `nearest`, the nearest stored one and its
     distance (0 when this one is stored); else a miss is 404 with the hint and the stored grid about it."""
     store: Store = request.app.state.store
-    condition = registry.get(query.model).condition.model_validate(query.model_dump(exclude={"nearest"}))
-    key, cache_key = _result_keys(condition)
+    condition, key, cache_key = _point_keys(query)
     if query.nearest:
         def build() -> dict | None:
             found = store.nearest(condition)
