@@ -1,5 +1,5 @@
-"""What a job of each family needs, for the queue's wall-time limits (`jobs.SOLVE_LIMITS`,
-`jobs.SWEEP_LIMITS`): each job runs through JobQueue on one fresh local worker process, so its time
+"""What a job of each family needs, for the queue's wall-time limits (each family's
+`Family.time_limits`): each job runs through JobQueue on one fresh local worker process, so its time
 includes the worker's imports and the NLP's build, as a user's first request of that family does.
 Prints the wall time of each job and the limit it runs under.
 

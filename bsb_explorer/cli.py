@@ -62,11 +62,11 @@ def _progress_bar(description: str):
 
 
 def _description(args: argparse.Namespace) -> str | None:
-    """The op3 `masses` of the arguments: --masses, or the name of the file given with --urdf."""
+    """The op3 `description` of the arguments: --description, or the name of the file given with --urdf."""
     if args.urdf is None:
-        return args.masses
-    if args.masses is not None:
-        raise BadInput("--urdf: give either --urdf or --masses")
+        return args.description
+    if args.description is not None:
+        raise BadInput("--urdf: give either --urdf or --description")
     from .models import op3_files
 
     try:
@@ -79,7 +79,7 @@ def _description(args: argparse.Namespace) -> str | None:
 def _point_condition(args: argparse.Namespace):
     """The condition of `solve` / `simulate` arguments, validated by its problem family."""
     family = registry.get(args.model)
-    fields = {n: _description(args) if n == "masses" else getattr(args, n) for n in family.parameters()}
+    fields = {n: _description(args) if n == "description" else getattr(args, n) for n in family.parameters()}
     return _condition(family.condition, fields, _flags(family.condition))
 
 
@@ -119,11 +119,11 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
         kind, value = ("basin", args.mass) if args.basin else ("height", args.step_length or 0.0)
         fields = {"mass": value if args.basin else 0.0, "step_length": 0.0 if args.basin else value,
-                  "direction": args.direction, "masses": _description(args)}
+                  "direction": args.direction, "description": _description(args)}
         condition = _condition(Op3Condition, fields, _flags(Op3Condition))
         if args.basin and args.mass is None:
             raise BadInput("--mass: a basin sweep needs the object mass")
-        sweep = stored_sweep(kind, value, condition.direction, condition.masses, db=args.db,
+        sweep = stored_sweep(kind, value, condition.direction, condition.description, db=args.db,
                              workers=args.workers)
         keep = ("condition", "velocity", "success", "status", "active", "momentum_rates", "com_y")
         document = {k: v for k, v in sweep.items() if k not in ("points", "forward", "backward")}
@@ -240,7 +240,7 @@ def cmd_validate(args: argparse.Namespace) -> None:
 def cmd_model(args: argparse.Namespace) -> None:
     from .models.op3 import planar_urdf
 
-    sys.stdout.write(planar_urdf(args.masses) + "\n")
+    sys.stdout.write(planar_urdf(args.description) + "\n")
 
 
 def cmd_serve(args: argparse.Namespace) -> None:
@@ -311,9 +311,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--hip-height", type=float, help="op3: hip pitch height, m")
         p.add_argument("--step-length", type=float, help="op3: step length, m")
         p.add_argument("--com-x", type=float, help="op3: initial CoM X, m")
-        p.add_argument("--masses", choices=["paper", "urdf"], help="op3: link masses")
+        p.add_argument("--description", choices=["paper", "urdf"],
+                       help="op3: the description, by its link masses (the paper's or the ROBOTIS URDF's)")
         p.add_argument("--urdf", metavar="PATH", help="op3: another planar description (joints and frames as "
-                       "`model urdf op3` prints them) instead of --masses")
+                       "`model urdf op3` prints them) instead of --description")
         p.add_argument("--direction", choices=["forward", "backward"])
 
     p = command("solve", cmd_solve, "Solve one BSB point.")
@@ -354,7 +355,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("model", cmd_model, "Print a model description.")
     p.add_argument("format", choices=["urdf"])
     p.add_argument("name", choices=["op3"])
-    p.add_argument("--masses", choices=["paper", "urdf"], default="paper")
+    p.add_argument("--description", choices=["paper", "urdf"], default="paper")
     p = command("serve", cmd_serve, "Serve the dashboard and REST API.")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)

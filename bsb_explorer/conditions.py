@@ -19,10 +19,10 @@ Mass = Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, description=
 Scale = Annotated[float, Field(ge=0.1, le=3.0, allow_inf_nan=False)]
 
 
-def _registered(masses: str) -> str:
-    if masses.startswith("file-") and not op3_files.is_registered(masses):
-        raise ValueError(f"{masses} is not a registered description here: pass its file with --urdf PATH")
-    return masses
+def _registered(description: str) -> str:
+    if description.startswith("file-") and not op3_files.is_registered(description):
+        raise ValueError(f"{description} is not a registered description here: pass its file with --urdf PATH")
+    return description
 
 
 # A type rather than a model validator, so the API's query models derived from the field check it too.
@@ -76,7 +76,7 @@ class Op3Condition(Condition):
         Field(ge=-0.07, le=0.2, allow_inf_nan=False, description="initial CoM X, m; default BoS centre"),
     ] = None
     direction: Direction = "forward"
-    masses: Description = "paper"
+    description: Description = "paper"
 
 
 class LiftingCondition(Condition):

@@ -61,7 +61,12 @@ class Family:
     """Whether `bsb-explorer solve` offers it (its fields become --flags)."""
     scene: str | None = None
     """"module:function"(result, trajectory, frames, urdf_for) -> (bodies, sole centres, heel X, toe X):
-    how the 3D view draws its motion; `urdf_for(masses)` gives an OP3 description (`viewer`)."""
+    how the 3D view draws its motion; `urdf_for(description)` gives an OP3 description (`viewer`)."""
+    time_limits: dict[str, float] = field(default_factory=dict)
+    """Wall-time limits (s) of its queued jobs by kind ("solve", "sweep", "chain") where the kind's
+    default does not fit. Sized to about 10x what a job needs in a fresh worker (imports and NLP build
+    included) on the loaded 2-core machine (`benchmarks/limits.py`, docs/BENCHMARKS.md), so a stuck
+    solve is cut short where a slow one still finishes; the failure is then remembered."""
     constants: Callable[[], dict[str, float]] | None = None
     """The physical constants a client draws its results with (limits, lengths, gravity), pure data:
     `/api/models` serves them, so the page repeats none."""

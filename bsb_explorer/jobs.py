@@ -75,35 +75,29 @@ def chain_task(payload: dict, progress: Progress) -> list[dict]:
 class Kind:
     """What a job of one kind runs and what becomes of its return value."""
 
+    name: str  # its key in KINDS, and in a family's `time_limits`
     target: str  # "module:function", called in the worker as function(payload, progress)
     timeout_s: float  # default wall-time limit
     priority: int  # lower runs first: a user's point before a precompute sweep
     save: Callable[[Store, dict], Any] | None  # writes the return value; None stores nothing
-    limits: dict[str, float] | None = None  # wall-time limit by model, where it differs from timeout_s
 
     def limit(self, model: str | None) -> float:
-        return (self.limits or {}).get(model, self.timeout_s)
+        """The wall-time limit of this kind's job for `model`: its family's (`Family.time_limits`), else
+        the kind's default."""
+        limits = registry.get(model).time_limits if model in registry.names() else {}
+        return limits.get(self.name, self.timeout_s)
 
 
-# Wall-time limits sized to what a job needs in a fresh worker (imports and NLP build included) on the
-# loaded 2-core machine, `benchmarks/limits.py` (docs/BENCHMARKS.md): a reduced point 2.9 s, an OP3
-# point 6.4 s, a reduced sweep 6.2 s at load 6; an OP3 chain sweep is ~18 warm OP3 NLPs; a lifting
-# solve, which first solves its basin's 28 OP3 NLPs when that mass's basin is not cached, 394 s at
-# load 13. About 10x (2x for lifting) the slowest, so a stuck solve is cut short where a slow one
-# still finishes; a failure is then remembered (one wasted run per condition, not one per request).
-SOLVE_LIMITS = {"reduced": 30.0, "op3": 120.0, "lifting": 900.0}
-SWEEP_LIMITS = {"reduced": 120.0, "op3": 600.0}
 KINDS: dict[str, Kind] = {
-    "solve": Kind("bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result]),
-                  SOLVE_LIMITS),
-    "sweep": Kind("bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep, SWEEP_LIMITS),
-    "chain": Kind("bsb_explorer.jobs:chain_task", 3600.0, 1, Store.put_results),
+    "solve": Kind("solve", "bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result])),
+    "sweep": Kind("sweep", "bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep),
+    "chain": Kind("chain", "bsb_explorer.jobs:chain_task", 3600.0, 1, Store.put_results),
 }
 
 
 def register_test_kind(name: str, target: str, timeout_s: float = 60.0) -> None:
     """Test hook only: a job kind that stores nothing, for tests whose jobs sleep, crash or hang."""
-    KINDS[name] = Kind(target, timeout_s, 0, None)
+    KINDS[name] = Kind(name, target, timeout_s, 0, None)
 
 
 def _call(target: str, payload: dict, progress: Progress) -> dict:

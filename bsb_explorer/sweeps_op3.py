@@ -82,21 +82,21 @@ def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], No
     return results
 
 
-def height_chains(step_length: float, direction: str = "forward", masses: str = "paper",
+def height_chains(step_length: float, direction: str = "forward", description: str = "paper",
                   mass_grid: Sequence[float] = MASS_GRID,
                   hip_heights: Sequence[float] = HIP_HEIGHTS) -> list[list[Op3Condition]]:
     """Fig. 6 and 8: one chain per hip height, along the mass."""
-    return [[Op3Condition(mass=m, hip_height=h, step_length=step_length, direction=direction, masses=masses)
+    return [[Op3Condition(mass=m, hip_height=h, step_length=step_length, direction=direction, description=description)
              for m in mass_grid] for h in hip_heights]
 
 
-def basin_chains(mass: float, masses: str = "paper", hip_height: float = 0.19,
+def basin_chains(mass: float, description: str = "paper", hip_height: float = 0.19,
                  com_xs: Sequence[float] = BASIN_COM_X) -> list[list[Op3Condition]]:
     """Fig. 9: one chain per direction along the initial CoM X, from the end BASIN_CHAIN_START
     names. Started cold at the heel, the backward chain's first two points failed at 0 kg; carried
     there by warm starts from the toe, both solve."""
     xs = sorted(com_xs)
-    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, masses=masses)
+    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, description=description)
              for x in (xs if BASIN_CHAIN_START[d] == "heel" else xs[::-1])] for d in ("forward", "backward")]
 
 
@@ -146,12 +146,13 @@ def critical_mass(curve: Sequence[dict]) -> float | None:
     return float(-b / (2 * a)) if a < 0 else float(masses[i])
 
 
-def sweep_height(step_length: float, direction: str = "forward", masses: str = "paper", **kwargs) -> dict:
+def sweep_height(step_length: float, direction: str = "forward", description: str = "paper", **kwargs) -> dict:
     """Fig. 6-8 for one step length: every point, the mass curve at CoM Y = 0.22 m, the critical mass."""
-    points = run(height_chains(step_length, direction, masses), **kwargs)
+    points = run(height_chains(step_length, direction, description), **kwargs)
     curve = mass_curve(points)
     best = max(curve, key=lambda c: abs(c["velocity"]), default=None)
-    return {"condition": {"model": "op3", "step_length": step_length, "direction": direction, "masses": masses},
+    fixed = {"model": "op3", "step_length": step_length, "direction": direction, "description": description}
+    return {"condition": fixed,
             "points": points,
             "summary": {"mass_curve": curve, "com_y": COM_Y_SAMPLE, "critical_mass": critical_mass(curve),
                         "peak_velocity": None if best is None else best["velocity"],
@@ -159,16 +160,16 @@ def sweep_height(step_length: float, direction: str = "forward", masses: str = "
                                                  default=None)}}
 
 
-def sweep_basin(mass: float, masses: str = "paper", **kwargs) -> dict:
+def sweep_basin(mass: float, description: str = "paper", **kwargs) -> dict:
     """Fig. 9 for one object mass: forward and backward boundaries vs initial CoM X at hip 0.19 m."""
-    points = run(basin_chains(mass, masses), **kwargs)
+    points = run(basin_chains(mass, description), **kwargs)
     by = {d: sorted((p for p in points if p["condition"]["direction"] == d), key=lambda p: p["condition"]["com_x"])
           for d in ("forward", "backward")}
-    return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "masses": masses},
+    return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "description": description},
             "points": points, "forward": by["forward"], "backward": by["backward"]}
 
 
-def stored_sweep(kind: str, value: float, direction: str = "forward", masses: str = "paper",
+def stored_sweep(kind: str, value: float, direction: str = "forward", description: str = "paper",
                  db: str | None = None, workers: int = 2, progress: bool = True) -> dict:
     """A Fig. 6-8 height sweep (kind "height", value = step length) or a Fig. 9 basin (kind "basin",
     value = object mass), resumable into the SQLite store at `db` when one is given."""
@@ -178,14 +179,14 @@ def stored_sweep(kind: str, value: float, direction: str = "forward", masses: st
         from .store import Store
 
         store = Store(db)
-        chains = height_chains(value, direction, masses) if kind == "height" else basin_chains(value, masses)
+        chains = height_chains(value, direction, description) if kind == "height" else basin_chains(value, description)
         skip = {condition_key(c) for chain in chains for c in chain if store.get_result(c) is not None}
         on_result = partial(_store_one, store)
 
     if kind == "height":
-        return sweep_height(value, direction, masses, on_result=on_result, skip=skip, workers=workers,
+        return sweep_height(value, direction, description, on_result=on_result, skip=skip, workers=workers,
                             progress=progress)
-    return sweep_basin(value, masses, on_result=on_result, skip=skip, workers=workers, progress=progress)
+    return sweep_basin(value, description, on_result=on_result, skip=skip, workers=workers, progress=progress)
 
 
 def _store_one(store, result: dict) -> None:

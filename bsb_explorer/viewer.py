@@ -299,7 +299,7 @@ def reduced_scene(result: dict, traj: dict, n: int, urdf_for: Callable[[str], st
 
 def op3_scene(result: dict, traj: dict, n: int, urdf_for: Callable[[str], str]):
     """The OP3 families' scene (BSB points and lifting tasks): the robot of the result's description."""
-    return _urdf_bodies(result, traj, n, urdf_for(result["condition"].get("masses", "paper")))
+    return _urdf_bodies(result, traj, n, urdf_for(result["condition"].get("description", "paper")))
 
 
 def animation_from_result(result: dict, urdf: str | Callable[[str], str] | None = None) -> Animation:
@@ -307,7 +307,7 @@ def animation_from_result(result: dict, urdf: str | Callable[[str], str] | None 
     (`Family.scene`).
 
     `urdf` is the OP3 description whose joints the trajectory names, or a function of the result's
-    `masses` giving it; required for the OP3 families' results.
+    `description` giving it; required for the OP3 families' results.
     """
     traj = result.get("trajectory")
     if not traj or not traj.get("t"):
@@ -318,10 +318,10 @@ def animation_from_result(result: dict, urdf: str | Callable[[str], str] | None 
     if scene is None:
         raise ValueError(f"no 3D view for model {result['model']!r}")
 
-    def urdf_for(masses: str) -> str:
+    def urdf_for(description: str) -> str:
         if urdf is None:
             raise ValueError("an OP3 result needs its URDF to be drawn")
-        return urdf(masses) if callable(urdf) else urdf
+        return urdf(description) if callable(urdf) else urdf
 
     bodies, soles, heel, toe = resolve(scene)(result, traj, n, urdf_for)
     com = plane_to_scene(_rows(traj["com"], n, 2))
@@ -488,7 +488,7 @@ class Viewer:
         # Only the ground is drawn for everyone: it holds nothing a client could change.
         self.server.scene.add_grid("/ground", width=0.8, height=0.5, cell_size=0.05, section_size=0.25,
                                    cell_color=(225, 228, 232), section_color=(190, 195, 202), plane="xy")
-        self._urdfs: dict[str, str] = {}  # OP3 description (condition's masses) -> URDF text
+        self._urdfs: dict[str, str] = {}  # a condition's OP3 description -> URDF text
         # Re-entrant: setting a GUI value runs its callbacks at once, in the thread that holds the lock.
         self._lock = threading.RLock()
         self._views: dict[int, tuple[str | None, _View]] = {}  # viser client id -> (view key, view)
@@ -540,12 +540,12 @@ class Viewer:
         with self._lock:
             self._views.pop(client.client_id, None)
 
-    def _urdf(self, masses: str) -> str:
-        if masses not in self._urdfs:
+    def _urdf(self, description: str) -> str:
+        if description not in self._urdfs:
             from .models import op3_files
 
-            self._urdfs[masses] = op3_files.urdf(masses)
-        return self._urdfs[masses]
+            self._urdfs[description] = op3_files.urdf(description)
+        return self._urdfs[description]
 
     def views(self, view: str | None = None) -> list[_View]:
         """The connected views of key `view` (None: the frames that connected without a key)."""

@@ -29,7 +29,7 @@ function reducedPoint(ts, bs, dir, mass, curve) {
 /** OP3 masses with stored results for (step length, direction): read off the mass curve. */
 async function op3Masses(sl, dir) {
   if (!catalogue.op3.has(op3Key(sl, dir))) return [];
-  const c = await getJSON("/api/op3/mass-curve", { com_y: 0.22, step_length: sl, direction: dir, masses: "paper" });
+  const c = await getJSON("/api/op3/mass-curve", { com_y: 0.22, step_length: sl, direction: dir, description: "paper" });
   return c.points.map((p) => p.mass);
 }
 
@@ -39,9 +39,9 @@ function op3StepLengths(dir) {
 }
 
 const heightCurve = (mass, sl, dir) => getJSON("/api/op3/height-curve",
-  { mass: round(mass), step_length: sl, direction: dir, masses: "paper" });
+  { mass: round(mass), step_length: sl, direction: dir, description: "paper" });
 const basin = (mass, hip, sl) => getJSON("/api/op3/basin",
-  { mass: round(mass), hip_height: round(hip), step_length: sl, masses: "paper" });
+  { mass: round(mass), hip_height: round(hip), step_length: sl, description: "paper" });
 const lifting = (task, constraint, mass = 0.6) => getJSON("/api/lifting", { task, constraint, mass });
 
 /** The onset CoM height of a height curve's point nearest a hip height. */
@@ -78,7 +78,7 @@ export async function loadData(s) {
       d.op3.curves[sl] = await Promise.all(d.op3.masses.map((m) => heightCurve(m, sl, dir)));
     }));
     d.op3.massCurves = await Promise.all(sls.map((sl) => getJSON("/api/op3/mass-curve",
-      { com_y: s.com_y, step_length: sl, direction: dir, masses: "paper" })));
+      { com_y: s.com_y, step_length: sl, direction: dir, description: "paper" })));
     const sl = nearest(sls, s.step_length);
     d.op3.basinStep = sl;
     d.op3.basinZ = comHeight(d.op3.curves[sl][d.op3.masses.indexOf(d.op3.mass)], s.hip_height);

@@ -117,7 +117,9 @@ def test_a_running_job_is_cancelled_and_its_worker_replaced(running):
 
 
 def test_wall_time_limits_are_per_model():
-    from bsb_explorer.jobs import KINDS, SOLVE_LIMITS
+    from bsb_explorer import registry
+    from bsb_explorer.jobs import KINDS
 
-    assert KINDS["solve"].limit("reduced") == SOLVE_LIMITS["reduced"] < KINDS["solve"].limit("lifting")
-    assert KINDS["sweep"].limit(None) == KINDS["sweep"].timeout_s
+    reduced = registry.get("reduced").time_limits["solve"]
+    assert KINDS["solve"].limit("reduced") == reduced < KINDS["solve"].limit("lifting")
+    assert KINDS["chain"].limit("op3") == KINDS["sweep"].limit(None) == KINDS["sweep"].timeout_s

@@ -53,7 +53,7 @@ def test_result_keys_follow_the_contract(solved):
 
 def test_equalities_hold_on_a_fine_grid(solved):
     condition, result = solved
-    model = op3.with_object(op3.build_model(condition.masses), condition.mass)
+    model = op3.with_object(op3.build_model(condition.description), condition.mass)
     data = model.createData()
     traj = op3_bsb.resample(result, FINE)
     total = sum(i.mass for i in model.inertias)
@@ -89,7 +89,7 @@ def test_initial_and_final_conditions(solved):
     assert np.array(traj["q"][0]) == pytest.approx(result["pose"]["q"], abs=1e-9)  # eq. 12
     assert traj["com_vel"][0][0] == pytest.approx(result["velocity"], abs=1e-12)
     assert np.sign(result["velocity"]) == (1 if condition.direction == "forward" else -1)
-    model = op3.with_object(op3.build_model(condition.masses), condition.mass)
+    model = op3.with_object(op3.build_model(condition.description), condition.mass)
     data = model.createData()
     pin.centerOfMass(model, data, np.array(traj["q"][0]), np.array(traj["qdot"][0]), np.array(traj["qddot"][0]))
     assert plane.to_paper(data.vcom[0])[0] == pytest.approx(result["velocity"], abs=1e-9)
@@ -106,7 +106,7 @@ def inequality_slacks(condition, traj) -> dict[str, float]:
     """The worst normalised violation of every limit (negative: inside) along a trajectory."""
     tau, qd = np.array(traj["tau"]) / op3.TORQUE_LIMIT, np.array(traj["qdot"])[:, 3:] / op3.SPEED_LIMIT
     q = np.array(traj["q"])
-    weight = (op3_pose.stance_model(condition.masses)[0].mass + condition.mass) * op3.GRAVITY
+    weight = (op3_pose.stance_model(condition.description)[0].mass + condition.mass) * op3.GRAVITY
     out = {"torque": np.abs(tau).max() - 1, "speed": np.abs(qd).max() - 1, "hexagon": np.abs(tau + qd).max() - 1}
     limits = [(q[:, op3.JOINT_NAMES.index(n)] - lo, hi - q[:, op3.JOINT_NAMES.index(n)])
               for n, (lo, hi) in op3.JOINT_LIMITS.items()]
@@ -136,7 +136,7 @@ def test_inequalities_bulge_little_between_samples(solved):
 
 def test_other_body_points_stay_above_ground(solved):
     condition, result = solved
-    model = op3.build_model(condition.masses)
+    model = op3.build_model(condition.description)
     data = model.createData()
     for q in op3_bsb.resample(result, 191)["q"]:
         pin.framesForwardKinematics(model, data, np.array(q))

@@ -39,7 +39,7 @@ def test_a_registered_file_is_named_by_its_digest_and_loads_with_its_masses(data
     path, _ = _heavier(data_dir)
     name = op3_files.register(path)
     assert re.fullmatch(r"file-[0-9a-f]{16}", name) and op3_files.register(path) == name
-    assert Op3Condition(masses=name).masses == name
+    assert Op3Condition(description=name).description == name
     tree = op3_pose.stance_model(name)[0]
     assert tree.mass == pytest.approx(op3_pose.stance_model("paper")[0].mass + HEAVIER_TRUNK, abs=1e-9)
 
@@ -59,9 +59,9 @@ def test_a_file_the_solver_cannot_use_is_refused(data_dir, edit, message):
 
 def test_an_unregistered_name_is_not_a_condition(data_dir):
     with pytest.raises(ValidationError, match="registered"):
-        Op3Condition(masses="file-0123456789abcdef")
+        Op3Condition(description="file-0123456789abcdef")
     with pytest.raises(ValidationError):
-        Op3Condition(masses="../etc/passwd")
+        Op3Condition(description="../etc/passwd")
 
 
 def test_cli_solves_with_the_file_and_names_it_in_the_result(data_dir):
@@ -71,7 +71,7 @@ def test_cli_solves_with_the_file_and_names_it_in_the_result(data_dir):
     out = subprocess.run([*args, "--urdf", path, "--json"], **env_run)
     assert out.returncode == 0, out.stderr
     doc = json.loads(out.stdout)
-    assert doc["success"] and doc["condition"]["masses"] == op3_files.register(path)
+    assert doc["success"] and doc["condition"]["description"] == op3_files.register(path)
     paper = op3_bsb.solve_op3(Op3Condition(mass=0.3, hip_height=0.19))
     assert abs(doc["velocity"] - paper["velocity"]) > 1e-4  # 10x the solver's accuracy: the trunk counts
     bad = subprocess.run([*args, "--urdf", str(data_dir / "missing.urdf")], **env_run)

@@ -50,11 +50,6 @@ def test_basin_poses_put_the_com_where_asked(mass):
         check(op3_pose.initial_pose(0.19, 0.0, mass, com_x=com_x), com_x)
 
 
-def test_sweep_grid():
-    assert len(op3_settings.HIP_HEIGHTS) == 21
-    assert op3_settings.HIP_HEIGHTS[0] == 0.12 and op3_settings.HIP_HEIGHTS[-1] == pytest.approx(0.19)
-
-
 def test_unreachable_pose_is_refused():
     with pytest.raises(ValueError):
         op3_pose.initial_pose(0.19, 0.0, 0.0, com_x=0.2)

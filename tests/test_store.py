@@ -1,12 +1,14 @@
 """The results store: schema, round trips, keys that never mix settings, jobs."""
 
+import shutil
 import sqlite3
 
 import numpy as np
 import pytest
 from conftest import CURVE
 
-from bsb_explorer.conditions import ReducedCondition
+from bsb_explorer import paths
+from bsb_explorer.conditions import Op3Condition, ReducedCondition, stable_hash
 from bsb_explorer.store import SCHEMA_VERSION, QueueFull, Store, blob_digits, condition_columns
 
 
@@ -160,3 +162,34 @@ def test_export_rows_flatten_active_flags_and_momentum(store, curve_solves):
     assert rows[0]["active.cop"] == curve_solves[1]["active"]["cop"]
     assert rows[0]["momentum_rates.Hdot"] == curve_solves[1]["momentum_rates"]["Hdot"]
     assert "trajectory" not in rows[0]
+
+
+def test_a_file_of_the_old_field_name_is_migrated_and_rekeyed(tmp_path):
+    # The shipped file as a schema-2 file wrote it: the OP3 description's column named `masses`, and
+    # keys hashed from conditions with that field name.
+    path = tmp_path / "old.sqlite"
+    shutil.copy(paths.shipped_db(), path)
+    new = Store(path)
+    condition = Op3Condition(mass=0.0, hip_height=0.19, step_length=0.0)
+    expected = new.get_result(condition)
+    assert expected is not None
+    current = new.settings("op3")
+    old_keys = {}
+    for key, *values in new.db.execute("SELECT key, mass, hip_height, step_length, com_x, direction, description "
+                                       "FROM results WHERE model = 'op3' AND settings_hash = ?", [current[1]]):
+        fields = dict(zip(("mass", "hip_height", "step_length", "com_x", "direction", "masses"), values))
+        old_keys[key] = stable_hash({"condition": {"model": "op3", **fields}, "settings": current[0]})
+    new.close()
+    conn = sqlite3.connect(path)
+    conn.executemany("UPDATE results SET key = ? WHERE key = ?", [(old, new) for new, old in old_keys.items()])
+    for table in ("results", "curves"):
+        conn.execute(f"ALTER TABLE {table} RENAME COLUMN description TO masses")
+    conn.execute("PRAGMA user_version = 2")
+    conn.commit()
+    conn.close()
+
+    migrated = Store(path)
+    assert "masses" not in migrated.db["results"].columns_dict
+    assert migrated.get_result(condition)["velocity"] == expected["velocity"]
+    keys = {r[0] for r in migrated.db.execute("SELECT key FROM results WHERE model = 'op3'")}
+    assert keys == set(old_keys) and not keys & set(old_keys.values())

@@ -107,7 +107,7 @@ def _op3_result(mass: float, step: float) -> dict:
     contacts = [{"frame": op3.FOOT_LINKS[side], "force": [[1.0, 15.0]] * n, "cop": [0.01 * k] * n}
                 for k, side in enumerate(("r", "l"))]
     return {"model": "op3", "condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "step_length": step,
-                                          "direction": "forward", "masses": "paper"},
+                                          "direction": "forward", "description": "paper"},
             "velocity": 0.4, "trajectory": {"joint_names": list(op3.JOINT_NAMES), "t": np.linspace(0, 1, n).tolist(),
                                             "q": q.tolist(), "com": [[0.0, 0.25]] * n, "contacts": contacts}}
 

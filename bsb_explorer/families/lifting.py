@@ -25,5 +25,8 @@ FAMILY = Family(
     inputs="bsb_explorer.sweeps_op3:lifting_inputs",
     routes="bsb_explorer.api.routes_lifting",
     scene="bsb_explorer.viewer:op3_scene",  # a motion of the OP3
+    # 394 s at load 13 when the mass's basin (28 OP3 NLPs) must be solved first: 2x, not 10x, so a
+    # stuck lift does not hold a worker for an hour.
+    time_limits={"solve": 900.0},
     constants=constants,
 )

@@ -25,11 +25,12 @@ FAMILY = Family(
     sweep="bsb_explorer.sweeps_op3:chain_sweep",
     suite={"hip_height": [round(h, 9) for h in op3_settings.HIP_HEIGHTS],
            "step_length": [round(sl, 9) for sl in op3_settings.STEP_LENGTHS],
-           "direction": ["forward"], "masses": ["paper"]},
+           "direction": ["forward"], "description": ["paper"]},
     chain="bsb_explorer.sweeps_op3:solve_chain",
     chains="bsb_explorer.sweeps_op3:basin_suite",
     routes="bsb_explorer.api.routes_op3",
     cli_solve=True,
     scene="bsb_explorer.viewer:op3_scene",
+    time_limits={"solve": 120.0, "sweep": 600.0},  # a point 6.4 s; a chain sweep ~18 warm OP3 NLPs
     constants=constants,
 )

@@ -2,7 +2,7 @@
 
 A file is checked (Pinocchio loads it; the joints are the solver's, in its order; the frames the
 problem uses exist), copied into the user data folder under the digest of its text, and from then on
-named `file-<digest>` wherever a condition's `masses` names the project's own descriptions ("paper",
+named `file-<digest>` wherever a condition's `description` names the project's own descriptions ("paper",
 "urdf"). The name goes into the condition, hence into the storage key, so results of different
 descriptions never mix, and worker processes load the same text from the copy. Only the masses,
 inertias and link geometry come from the file: joint, torque and speed limits stay the project's.
@@ -41,7 +41,7 @@ def check(urdf: str) -> None:
 
 
 def register(path: str | Path) -> str:
-    """Check the URDF at `path`, keep a copy, and return its name for a condition's `masses`."""
+    """Check the URDF at `path`, keep a copy, and return its name for a condition's `description`."""
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
@@ -62,12 +62,12 @@ def is_registered(name: str) -> bool:
     return bool(NAME.match(name)) and (_folder() / f"{name}.urdf").is_file()
 
 
-def urdf(masses: str) -> str:
+def urdf(description: str) -> str:
     """The URDF text of a description name: the project's own ("paper", "urdf") or a registered file."""
-    if masses in ("paper", "urdf"):
+    if description in ("paper", "urdf"):
         from bsb_explorer.models import op3
 
-        return op3.planar_urdf(masses)
-    if not is_registered(masses):
-        raise ValueError(f"unknown OP3 description {masses!r}: pass the file with --urdf PATH first")
-    return (_folder() / f"{masses}.urdf").read_text(encoding="utf-8")
+        return op3.planar_urdf(description)
+    if not is_registered(description):
+        raise ValueError(f"unknown OP3 description {description!r}: pass the file with --urdf PATH first")
+    return (_folder() / f"{description}.urdf").read_text(encoding="utf-8")

@@ -29,9 +29,9 @@ _REACH = 0.999  # a leg may stretch to this fraction of its length: the straight
 
 
 @functools.cache
-def stance_model(masses: str = "paper"):
+def stance_model(description: str = "paper"):
     """(tree, stance map, dynamics function with the object at the hands) of the OP3."""
-    tree = PlanarTree(op3.load_model(op3_files.urdf(masses)))
+    tree = PlanarTree(op3.load_model(op3_files.urdf(description)))
     stance = DoubleStance(tree, FREE_COORDINATES,
                           {s: (*op3.LEGS[s], op3.SOLE_FRAMES[s]) for s in STANCE_ORDER})
     return tree, stance, dynamics_function(tree, op3.HAND_FRAMES)
@@ -58,13 +58,13 @@ def _trunk_x_range(stance: DoubleStance, trunk_y: float, soles: list[float]) -> 
 
 
 def initial_pose(hip_height: float, step_length: float = 0.0, mass: float = 0.0,
-                 com_x: float | None = None, masses: str = "paper") -> dict:
+                 com_x: float | None = None, description: str = "paper") -> dict:
     """The initial pose for one BSB point; raises ValueError if it violates a joint limit.
 
     Returns {"joint_names", "q" (solver order), "z" (free coordinates), "hip_height",
     "step_length", "mass", "com": [X, Y]}.
     """
-    tree, stance, dyn = stance_model(masses)
+    tree, stance, dyn = stance_model(description)
     soles = sole_positions(step_length)
     target = step_length / 2 if com_x is None else com_x
     hip = tree.joints[tree.index(op3.LEGS["r"][0])]

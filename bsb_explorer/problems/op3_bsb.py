@@ -69,7 +69,7 @@ class _Problem:
     ubg: np.ndarray
     nz: int
     step_length: float
-    masses: str
+    description: str
     build_time_s: float
     _warm: ca.Function | None = None
 
@@ -85,16 +85,16 @@ class _Problem:
 _SOLVERS: dict[tuple[float, str], _Problem] = {}
 
 
-def _build(step_length: float, masses: str) -> _Problem:
+def _build(step_length: float, description: str) -> _Problem:
     start = time.perf_counter()
-    tree, stance, _ = op3_pose.stance_model(masses)
+    tree, stance, _ = op3_pose.stance_model(description)
     duration = horizon(step_length)
     spline = UniformBSpline(INTERVALS + DEGREE, duration, DEGREE)
     n, nz, na = spline.n_ctrl, stance.nz, len(formulation.ALPHAS)
     P = ca.SX.sym("P", n, nz)
     m = ca.SX.sym("m")
     sign = ca.SX.sym("sign")
-    instant = formulation.instant(step_length, masses)
+    instant = formulation.instant(step_length, description)
     weight_ref = (tree.mass + 1.0) * op3.GRAVITY  # fixed scale of forces, keeps rows well conditioned
 
     times = spline.sample_times(SAMPLES)
@@ -142,12 +142,12 @@ def _build(step_length: float, masses: str) -> _Problem:
     return _Problem(solver, nlp, opts, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
                     np.r_[lbx.T.ravel(), np.zeros(A.numel()), -free],
                     np.r_[ubx.T.ravel(), np.ones(A.numel()), free], np.array(lo), np.array(hi),
-                    nz, step_length, masses, time.perf_counter() - start)
+                    nz, step_length, description, time.perf_counter() - start)
 
 
-def problem(step_length: float = 0.0, masses: str = "paper") -> _Problem:
-    """The built NLP for a step length and mass set (built once per process)."""
-    key = (round(float(step_length), 9), masses)
+def problem(step_length: float = 0.0, description: str = "paper") -> _Problem:
+    """The built NLP for a step length and OP3 description (built once per process)."""
+    key = (round(float(step_length), 9), description)
     if key not in _SOLVERS:
         _SOLVERS[key] = _build(*key)
     return _SOLVERS[key]
@@ -196,10 +196,10 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
             "iterations": 0, "solve_time_s": 0.0, "settings": settings()}
     try:
         pose = op3_pose.initial_pose(condition.hip_height, condition.step_length, condition.mass,
-                                     condition.com_x, condition.masses)
+                                     condition.com_x, condition.description)
     except ValueError as err:
         return {**base, "status": "Initial_Pose_Infeasible", "error": str(err)}
-    prob = problem(condition.step_length, condition.masses)
+    prob = problem(condition.step_length, condition.description)
     z0 = np.asarray(pose["z"])
     lbx, ubx = prob.lbx.copy(), prob.ubx.copy()
     n = prob.spline.n_ctrl
@@ -231,7 +231,7 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
     times = np.linspace(0.0, prob.spline.duration, REPORT_POINTS)
     values = evaluate(prob, x, condition.mass, times)
     success = bool(stats["success"])
-    weight = (op3_pose.stance_model(condition.masses)[0].mass + condition.mass) * op3.GRAVITY
+    weight = (op3_pose.stance_model(condition.description)[0].mass + condition.mass) * op3.GRAVITY
     warm_start = {"x": x.tolist()}
     if keep_multipliers:
         warm_start |= {"lam_x": np.array(sol["lam_x"]).ravel(), "lam_g": np.array(sol["lam_g"]).ravel()}
@@ -262,6 +262,6 @@ def resample(result: dict, points: int | None = None) -> dict:
     """The trajectory of a solved result at `points` equally spaced times, or at the NLP's
     constraint samples when `points` is None (for checks and the viewer)."""
     condition = Op3Condition(**result["condition"])
-    prob = problem(condition.step_length, condition.masses)
+    prob = problem(condition.step_length, condition.description)
     times = prob.times if points is None else np.linspace(0.0, prob.spline.duration, points)
     return formulation.trajectory(evaluate(prob, result["warm_start"]["x"], condition.mass, times), times)

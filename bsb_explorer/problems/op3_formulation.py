@@ -44,9 +44,9 @@ def contact_wrench_split(total, base_moment, base_pos, r1, r2, alpha):
     return f1, m1, f2, m2
 
 
-def instant(step_length: float, masses: str) -> ca.Function:
+def instant(step_length: float, description: str) -> ca.Function:
     """(z, zd, zdd, alpha, m) -> everything at one instant: coordinates, torques, wrenches, CoM."""
-    tree, stance, _ = op3_pose.stance_model(masses)
+    tree, stance, _ = op3_pose.stance_model(description)
     z, zd, zdd = (ca.SX.sym(s, stance.nz) for s in ("z", "zd", "zdd"))
     alpha = ca.SX.sym("alpha", len(ALPHAS))
     m = ca.SX.sym("m")

@@ -24,7 +24,7 @@ def simulate_op3(condition: Op3Condition, velocity_scale: float, variant: Varian
                  bsb: dict | None = None) -> dict:
     """Push the OP3 with `velocity_scale` times its BSB (`bsb`: the solved result, else solved here)."""
     push = reference.op3_push(condition, velocity_scale, bsb)
-    spec = robots.op3_spec(condition.mass, condition.masses)
+    spec = robots.op3_spec(condition.mass, condition.description)
     return _stamp(run.simulate_push(spec, push, variant), condition, velocity_scale)
 
 

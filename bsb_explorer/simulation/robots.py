@@ -1,6 +1,6 @@
 """The two simulated robots as `mjcf.PlanarSpec`s, read from the descriptions the NLPs use.
 
-- OP3: the joint tree of `op3_pose.stance_model(masses)` (the solver's Pinocchio model), the object
+- OP3: the joint tree of `op3_pose.stance_model(description)` (the solver's Pinocchio model), the object
   as two welded point masses at the hand frames, the soles (0.127 m boxes) at the sole frames, the
   NLP's joint limits and friction coefficient (`models.op3.MU`).
 - Reduced mechanism: point masses m1 at the end of link 1, m2 and the object at the end of link 2,
@@ -64,11 +64,11 @@ def reduced_spec(mech: ReducedMechanism, m_object: float, bos: float) -> PlanarS
     )
 
 
-def op3_spec(m_object: float, masses: str = "paper") -> PlanarSpec:
+def op3_spec(m_object: float, description: str = "paper") -> PlanarSpec:
     """The sagittal OP3 of the BSB NLP holding `m_object` split at the hands."""
     from bsb_explorer.models import op3, op3_pose
 
-    tree = op3_pose.stance_model(masses)[0]
+    tree = op3_pose.stance_model(description)[0]
     lateral = {"l": 0.054, "r": -0.054}  # hip spacing: only places the soles side by side
     soles = [Sole(op3.SOLE_FRAMES[s], tree.frames[op3.SOLE_FRAMES[s]].joint, tree.frames[op3.SOLE_FRAMES[s]].origin,
                   op3.FOOT_LENGTH, lateral[s]) for s in ("r", "l")]

@@ -37,7 +37,7 @@ from ..blobs import digits as blob_digits
 from .files import copy_database
 from .job_rows import ACTIVE_STATES, JOB_STATES, JobRows, QueueFull
 from .results import POINT_FIELDS, ModelUnavailable, Results, csv_chunks, rows_to_csv
-from .schema import PAGE_SIZE, SCHEMA_VERSION, condition_columns, connect, migrate, schema_version
+from .schema import KEYED_VERSION, PAGE_SIZE, SCHEMA_VERSION, condition_columns, connect, migrate, schema_version
 from .shipping import Shipping
 from .simulations import Simulations
 
@@ -72,7 +72,8 @@ class Store(Results, JobRows, Shipping, Simulations):
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with self._write() as db:
-                migrate(db, self.path)
+                if 0 < migrate(db, self.path) < KEYED_VERSION:
+                    self.rekey(db)
 
     @property
     def db(self) -> sqlite_utils.Database:

@@ -115,6 +115,25 @@ class Results:
         full = registry.parse_condition(model, {k: v for k, v in fields.items() if k != "model"}).key()
         return {k: full[k] for k in fields if k != "model"} | {"model": model}
 
+    def rekey(self, db: sqlite_utils.Database) -> int:
+        """Recompute the storage keys of the rows under the current settings from their columns (keys
+        hash the condition's field names, so a renamed field leaves them stale); returns the count.
+        Rows of other settings keep their keys: they are never served and are dropped on shipping."""
+        changed = 0
+        for family in registry.families():
+            model, names = family.name, family.parameters()
+            keys = {"results": lambda c, m=model: self.result_key(registry.parse_condition(m, c)),
+                    "curves": lambda c, m=model: self.curve_key(m, {**c, "mass": 0.0})}
+            for table, key_of in keys.items():
+                rows = db.execute(f"SELECT key, {q(*names)} FROM {table} WHERE model = ? AND settings_hash = ?",
+                                  [model, self.settings(model)[1]]).fetchall()
+                for old, *values in rows:
+                    key = key_of(dict(zip(names, values)))
+                    if key != old:
+                        db.execute(f"UPDATE {table} SET key = ? WHERE key = ?", [key, old])
+                        changed += 1
+        return changed
+
     # -- results ----------------------------------------------------------------------------------
 
     def _result_row(self, result: dict) -> dict:

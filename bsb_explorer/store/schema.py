@@ -14,7 +14,9 @@ import sqlite_utils
 
 from .. import registry
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+KEYED_VERSION = 3
+"""Files of an older version store keys hashed from other condition field names (`_v3`)."""
 # The outcome fields a result dict carries beside its condition (docs/CONTRACTS.md), each a column.
 OUTCOME = {"velocity": float, "success": int, "status": str, "iterations": int, "solve_time_s": float}
 OUTCOME_JSON = ("active", "momentum_rates")  # JSON text columns
@@ -47,7 +49,7 @@ def _v1(db: sqlite_utils.Database) -> None:
         pk="key",
     )
     db["results"].create_index(["model", "settings_hash", "torque_scale", "bos_scale", "direction", "mass"])
-    db["results"].create_index(["model", "settings_hash", "step_length", "masses", "hip_height", "mass"])
+    db["results"].create_index(["model", "settings_hash", "step_length", "description", "hip_height", "mass"])
     db["curves"].create({"key": str, "model": str, "settings_hash": str, **conditions, "summary": str,
                          "created": float}, pk="key")
     db["jobs"].create(
@@ -70,7 +72,16 @@ def _v2(db: sqlite_utils.Database) -> None:
     db["dictionaries"].create({"id": int, "model": str, "data": bytes}, pk="id")
 
 
-MIGRATIONS: list[Callable[[sqlite_utils.Database], None]] = [_v1, _v2]
+def _v3(db: sqlite_utils.Database) -> None:
+    """The OP3 condition's `masses` named for what it holds, the OP3 `description` (SQLite carries the
+    index along). Keys hash the condition's field names, so rows under the current settings are
+    re-keyed as the file is opened (`Results.rekey`, for files older than `KEYED_VERSION`)."""
+    for table in ("results", "curves"):
+        if "masses" in db[table].columns_dict:
+            db.execute(f'ALTER TABLE "{table}" RENAME COLUMN masses TO description')
+
+
+MIGRATIONS: list[Callable[[sqlite_utils.Database], None]] = [_v1, _v2, _v3]
 assert len(MIGRATIONS) == SCHEMA_VERSION
 
 
@@ -119,9 +130,10 @@ def schema_version(db: sqlite_utils.Database) -> int:
     return db.execute("PRAGMA user_version").fetchone()[0]
 
 
-def migrate(db: sqlite_utils.Database, path: Path) -> None:
+def migrate(db: sqlite_utils.Database, path: Path) -> int:
     """Bring the file (inside a write transaction) to SCHEMA_VERSION, and give every condition
-    parameter of every registered family its column and every job its owner column."""
+    parameter of every registered family its column and every job its owner column; returns the
+    version the file had (0: new)."""
     version = schema_version(db)
     if version > SCHEMA_VERSION:
         raise RuntimeError(f"{path} has schema version {version}, newer than this package's")
@@ -137,3 +149,4 @@ def migrate(db: sqlite_utils.Database, path: Path) -> None:
     if "owner" not in db["jobs"].columns_dict:
         db["jobs"].add_column("owner", str)
         db["jobs"].create_index(["owner", "created"])
+    return version
