@@ -32,6 +32,7 @@ from ..store import ModelUnavailable, Store
 from . import routes_bsb, routes_jobs
 from .cache import ResponseCache
 from .deps import OrjsonResponse
+from .fast_reads import FastReads
 from .guard import LOOPBACK_NAMES, MAX_BODY, Guard
 
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
@@ -138,7 +139,9 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
     async def model_unavailable(request: Request, exc: ModelUnavailable) -> Response:
         return OrjsonResponse({"detail": str(exc)}, status_code=404)
 
-    # The write token, the Host allow-list and the body limit are checked in front of routing.
+    # The write token, the Host allow-list and the body limit are checked in front of routing, and
+    # then repeated reads of cached answers are served (the last middleware added runs first).
+    app.add_middleware(FastReads, cache=app.state.cache)
     app.add_middleware(Guard, token=token, allowed_hosts=allowed_hosts, max_body=max_body)
     app.include_router(routes_bsb.router)
     for family in registry.families():  # each family's own read routes

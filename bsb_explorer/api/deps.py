@@ -19,6 +19,7 @@ from ..conditions import canonical
 from ..jobs import JobQueue
 from ..store import Store
 from .cache import Cached
+from .fast_reads import cached_headers
 from .guard import bearer_matches
 from .schemas import POINT_KEYS, OwnerSecret
 
@@ -71,7 +72,8 @@ def cached_response(request: Request, cached: Cached, missing: str) -> Response:
     to queue the solve when nothing is stored."""
     if cached.body is None:
         return OrjsonResponse({"detail": missing, "hint": HINT}, status_code=404)
-    headers = {"ETag": cached.etag, "Cache-Control": "no-cache"}  # revalidate: new solves change answers
+    request.app.state.cache.alias(request.scope["path"], request.scope["query_string"], cached)
+    headers = {k.decode(): v.decode() for k, v in cached_headers(cached)}
     if request.headers.get("if-none-match") == cached.etag:
         return Response(status_code=304, headers=headers)
     return Response(cached.body, media_type="application/json", headers=headers)
