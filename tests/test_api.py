@@ -167,6 +167,19 @@ def test_exports_beyond_the_cap_wait_then_get_503(client, monkeypatch):
     assert client.get("/api/export").status_code == 200  # the slot came back
 
 
+def test_head_of_an_export_reads_no_rows_and_takes_no_slot(client, monkeypatch):
+    import asyncio
+
+    get = client.get("/api/export", params={"format": "csv"})
+    monkeypatch.setattr(client.app.state.store, "export_batches", lambda *a: pytest.fail("HEAD read the rows"))
+    client.app.state.exports = asyncio.Semaphore(0)  # every slot taken: a GET would wait for one
+    head = client.head("/api/export", params={"format": "csv"})
+    assert head.status_code == 200 and head.content == b""
+    keep = ("etag", "content-type", "content-disposition", "cache-control")
+    assert {k: head.headers[k] for k in keep} == {k: get.headers[k] for k in keep}
+    assert "content-length" not in head.headers
+
+
 def test_submit_dedupe_and_stored_answer(client):
     body = {"model": "reduced", "condition": {**CURVE, "mass": 0.25}}
     first = client.post("/api/solves", json=body)

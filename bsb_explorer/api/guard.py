@@ -8,7 +8,8 @@
   counted and cut off at the limit;
 - a strict JSON parse of write bodies: duplicate keys, deep nesting and overlong numbers are 422
   naming the body (and the key), where Python's parser would keep the last key, or fail with a 400;
-- HEAD on every GET route, answered as GET without the body.
+- HEAD on every GET route, answered as GET without the body (the scope says HEAD_SCOPE_KEY, so a
+  route whose body is costly, the export, can skip making it).
 
 Everything else (types, ranges, unknown fields) is the pydantic schemas' job.
 """
@@ -33,6 +34,7 @@ MAX_DEPTH = 8  # a solve request nests 2 deep
 MAX_NUMBER_CHARS = 64  # a float's repr needs at most 24
 LOOPBACK_NAMES = frozenset({"localhost", "127.0.0.1", "::1"})
 WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+HEAD_SCOPE_KEY = "bsb_explorer.head"
 
 
 def bearer_matches(authorization: str | None, token: str) -> bool:
@@ -143,7 +145,7 @@ class Guard:
             return
         method = scope["method"]
         if method == "HEAD":
-            await self.app({**scope, "method": "GET"}, receive, _without_body(send))
+            await self.app({**scope, "method": "GET", HEAD_SCOPE_KEY: True}, receive, _without_body(send))
             return
         length = headers.get(b"content-length")
         if method not in WRITE_METHODS:

@@ -19,6 +19,7 @@ from .. import registry
 from ..family import MASS_STEP
 from ..store import Store, csv_chunks
 from .deps import OrjsonResponse, StoreDep, cached_response, query_openapi, read_query
+from .guard import HEAD_SCOPE_KEY
 from .schemas import ExportQuery, Health, Missing, Models, SummaryRows
 
 router = APIRouter(prefix="/api", tags=["bsb"])
@@ -141,6 +142,8 @@ async def export(request: Request) -> Response:
                "Content-Disposition": f'attachment; filename="bsb-{query.model}.{query.format}"'}
     if request.headers.get("if-none-match") == headers["ETag"]:
         return Response(status_code=304, headers=headers)
+    if request.scope.get(HEAD_SCOPE_KEY):  # the head of the same (streamed) answer: no slot, no rows read
+        return StreamingResponse(iter(()), media_type=EXPORT_TYPES[query.format], headers=headers)
     semaphore: asyncio.Semaphore = request.app.state.exports
     try:
         await asyncio.wait_for(semaphore.acquire(), EXPORT_WAIT_S)
