@@ -88,6 +88,8 @@ class Kind:
         return limits.get(self.name, self.timeout_s)
 
 
+JOB_RETENTION_S = 7 * 86400.0  # a week: a remembered failure outlives a class session, not a term
+
 KINDS: dict[str, Kind] = {
     "solve": Kind("solve", "bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result])),
     "sweep": Kind("sweep", "bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep),
@@ -439,8 +441,10 @@ class JobQueue:
 
     def start(self, executor: Executor | None) -> None:
         """Re-queue what a previous process left running, then run jobs on `executor`, one dispatcher
-        thread per slot (None: jobs only queue here, for a read-only server or tests)."""
+        thread per slot (None: jobs only queue here, for a read-only server or tests). Jobs that
+        ended more than JOB_RETENTION_S ago are dropped, so a long-lived file does not grow with them."""
         self.store.requeue_interrupted()
+        self.store.prune_jobs(time.time() - JOB_RETENTION_S)
         self.executor = executor
         if executor is None:
             return

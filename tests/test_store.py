@@ -133,6 +133,18 @@ def test_the_last_failure_of_a_key(store):
     assert store.last_failure("k")["error"] == "too long"
 
 
+def test_jobs_that_ended_long_ago_are_pruned_and_live_ones_kept(store):
+    ended = {state: store.submit_job("solve", state, {})[0]["id"] for state in ("done", "failed", "cancelled")}
+    live = store.submit_job("solve", "live", {})[0]["id"]
+    for state, job_id in ended.items():
+        store.db.execute("UPDATE jobs SET state = ?, finished = 100.0 WHERE id = ?", [state, job_id])
+    recent = store.submit_job("solve", "recent", {})[0]["id"]
+    store.db.execute("UPDATE jobs SET state = 'failed', finished = 300.0 WHERE id = ?", [recent])
+    assert store.prune_jobs(200.0) == 3
+    assert store.job(live)["state"] == "queued" and store.last_failure("recent") is not None
+    assert all(store.job(i) is None for i in ended.values())
+
+
 def test_shipping_and_merging_into_a_user_copy(tmp_path, curve_solves):
     shipped = Store(tmp_path / "shipped.sqlite")
     shipped.put_results(curve_solves)

@@ -131,6 +131,13 @@ class JobRows:
                 "UPDATE jobs SET state = 'queued', attempts = attempts + 1, worker = NULL WHERE state = 'running'")
         return cursor.rowcount
 
+    def prune_jobs(self, before: float) -> int:
+        """Delete the jobs that ended (done, failed, cancelled) before the time `before`; returns the
+        count. A failure pruned is forgotten: the same request then runs the solve again."""
+        cursor = self.db.execute("DELETE FROM jobs WHERE state IN ('done', 'failed', 'cancelled') AND finished < ?",
+                                 [before])
+        return cursor.rowcount
+
     def job(self, job_id: int) -> dict | None:
         """One job row, or None."""
         jobs = self._jobs(self.db.execute("SELECT * FROM jobs WHERE id = ?", [job_id]))
