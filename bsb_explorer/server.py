@@ -105,7 +105,8 @@ def serve(host: str = "127.0.0.1", port: int = 8000, viewer_port: int | None = 8
     if viewer_port is not None:
         from .viewer import Viewer  # viser: only when the 3D view is wanted
 
-        viewer = Viewer(host=host, port=viewer_port, token=token)  # the view is as private as writes
+        # The view is as private as writes, and answers the same host names.
+        viewer = Viewer(host=host, port=viewer_port, token=token, allowed_hosts=allowed_hosts(host, extra_hosts))
     app = create_app(path, workers, dask_scheduler, token, viewer,
                      allowed_hosts=allowed_hosts(host, extra_hosts))
     print(f"bsb-explorer: http://{host}:{port}/  (database {path})", file=sys.stderr)

@@ -21,16 +21,17 @@ import threading
 import time
 import xml.etree.ElementTree as ET
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from typing import Any, Literal
-from urllib.parse import parse_qsl
+from urllib.parse import parse_qsl, urlsplit
 
 import numpy as np
 import viser
 import viser.transforms as vtf
 
 from . import registry
+from .api.guard import LOOPBACK_NAMES, host_name
 from .dynamics.plane import to_urdf
 from .dynamics.reduced import point_positions
 from .family import resolve
@@ -471,16 +472,21 @@ class Viewer:
     A page connects its frame's viser client to ws://host:port/view/<key> with a random key of its
     own and names that key when it selects a motion (`show(result, view=key)`), so it drives only
     its own frame. With a `token`, a client must connect with `?token=<token>` (the write token: off
-    loopback the view is as private as writes), else it is disconnected before anything is drawn.
+    loopback the view is as private as writes), else it is disconnected before anything is drawn. A
+    browser's connection from a page of another host name (its Origin) or to another Host name (DNS
+    rebinding) than `allowed_hosts` (None: any) is refused too: any web page may open a websocket to
+    loopback, and on loopback no token is asked for.
     Thread-safe: `show` may be called from the API's threads while the player thread runs.
     """
 
     FPS = 30.0
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8081, token: str | None = None) -> None:
+    def __init__(self, host: str = "127.0.0.1", port: int = 8081, token: str | None = None,
+                 allowed_hosts: Iterable[str] | None = LOOPBACK_NAMES) -> None:
         """Start the viser server on `host`:`port` and the player thread."""
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.token = token
+        self.allowed = None if allowed_hosts is None else frozenset(host_name(h) for h in allowed_hosts)
         self.server.gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
         # A small floating panel in the top-right corner leaves the embedded frame to the robot.
         self.server.gui.main_panel.float(x=-6, y=6, width=230)
@@ -509,18 +515,31 @@ class Viewer:
     def url(self) -> str:
         return f"http://{self.server.get_host()}:{self.port}"
 
-    def _request_path(self, client: Any) -> str:
-        # viser keeps the websocket connections privately; the request path is the only place a
-        # client says which page it belongs to.
+    def _request(self, client: Any) -> tuple[str, Any]:
+        # viser keeps the websocket connections privately; the opening request is the only place a
+        # client says which page it belongs to and where it comes from.
         connection = self.server._websock_server._live_connections.get(client.client_id)
-        return getattr(getattr(connection, "request", None), "path", "") or ""
+        request = getattr(connection, "request", None)
+        return getattr(request, "path", "") or "", getattr(request, "headers", None) or {}
+
+    def _foreign(self, headers: Any) -> bool:
+        """Whether a connection's Host (exactly one), or its browser's Origin, names a host not allowed."""
+        if self.allowed is None:
+            return False
+        values = getattr(headers, "get_all", lambda name: [headers[name]] if name in headers else [])
+        names = [*values("Host"), *(urlsplit(origin).netloc for origin in values("Origin"))]
+        return len(values("Host")) != 1 or any(host_name(name) not in self.allowed for name in names)
 
     def _connect(self, client: Any) -> None:
-        path, _, query = self._request_path(client).partition("?")
+        target, headers = self._request(client)
+        path, _, query = target.partition("?")
+        if self._foreign(headers):
+            self._refuse(client, 4403, "the viewer answers only pages of its own host names")
+            return
         if self.token is not None:
             given = dict(parse_qsl(query)).get("token", "")
             if not secrets.compare_digest(given.encode(), self.token.encode()):
-                self._refuse(client)
+                self._refuse(client, 4401, "the viewer needs the token")
                 return
         key = path[len(VIEW_PATH):] if path.startswith(VIEW_PATH) else None
         key = key if key is not None and VIEW_KEY.match(key) else None
@@ -530,11 +549,11 @@ class Viewer:
             if (chosen := self._chosen.get(key)) is not None:
                 view.show(*chosen)
 
-    def _refuse(self, client: Any) -> None:
+    def _refuse(self, client: Any, code: int, reason: str) -> None:
         connection = self.server._websock_server._live_connections.get(client.client_id)
         loop = self.server._websock_server._background_event_loop
         if connection is not None and loop is not None:
-            asyncio.run_coroutine_threadsafe(connection.close(4401, "the viewer needs the token"), loop)
+            asyncio.run_coroutine_threadsafe(connection.close(code, reason), loop)
 
     def _disconnect(self, client: Any) -> None:
         with self._lock:

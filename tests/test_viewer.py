@@ -148,12 +148,13 @@ class ViserClient:
     """A bare websocket client of the viewer, as a page's frame connects it (ws://host:port/view/<key>);
     it drains what the server sends, so the server never waits on it."""
 
-    def __init__(self, port: int, path: str) -> None:
+    def __init__(self, port: int, path: str, origin: str | None = None, host: str = "127.0.0.1") -> None:
+        """`host` is the name the request's Host header gives; the socket always goes to loopback."""
         import viser
         from websockets.sync.client import connect
 
-        self.conn = connect(f"ws://127.0.0.1:{port}{path}", subprotocols=[f"viser-v{viser.__version__}"],
-                            max_size=None)
+        self.conn = connect(f"ws://{host}:{port}{path}", sock=socket.create_connection(("127.0.0.1", port)),
+                            subprotocols=[f"viser-v{viser.__version__}"], max_size=None, origin=origin)
         # viser counts a client as connected once it reports its camera, as a browser does at once.
         self.conn.send(msgspec.msgpack.encode({
             "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (0.0, -1.0, 0.3),
@@ -231,6 +232,23 @@ def test_with_a_token_a_frame_without_it_is_refused(reduced_result):
     finally:
         stranger.close()
         page.close()
+        v.close()
+
+
+def test_a_page_of_another_host_name_is_refused(reduced_result):
+    v = viewer.Viewer(port=free_port())
+    page = ViserClient(v.port, f"/view/{KEY_A}", origin=f"http://127.0.0.1:{v.port}")
+    elsewhere = ViserClient(v.port, f"/view/{KEY_B}", origin="http://evil.example")
+    rebound = ViserClient(v.port, f"/view/{KEY_B}", host="rebind.attacker.example")
+    try:
+        connected(v, KEY_A)
+        assert elsewhere.closed.wait(10) and rebound.closed.wait(10) and v.views(KEY_B) == []
+        assert elsewhere.conn.close_code == rebound.conn.close_code == 4403
+        v.show(reduced_result, view=KEY_A)
+        assert v.views(KEY_A)[0].selected is not None
+    finally:
+        for client in (page, elsewhere, rebound):
+            client.close()
         v.close()
 
 
