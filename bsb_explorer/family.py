@@ -55,6 +55,10 @@ class Family:
     inputs: str | None = None
     """"module:function"(store, condition) -> dict: what a solve reads from the store (a worker has none),
     passed to `solve` as keyword arguments."""
+    readings: str | None = None
+    """"module:function"(store, rows) -> rows: the family's summary rows as served, given its finished
+    sweeps' stored ones: what it reads from the stored points (the OP3's critical mass with its
+    interval) and rows read across sweeps (the OP3's critical mass at the paper's CoM height)."""
     routes: str | None = None
     """The module of its read routes (a FastAPI `router`), included by the app."""
     cli_solve: bool = False

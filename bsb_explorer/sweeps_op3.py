@@ -13,9 +13,9 @@ import sys
 from collections.abc import Callable, Iterable, Sequence
 from functools import partial
 
-import numpy as np
 from tqdm import tqdm
 
+from bsb_explorer.analysis.critical import COM_Y_SAMPLE, mass_curve, reading
 from bsb_explorer.conditions import LiftingCondition, Op3Condition, stable_hash, stamp
 from bsb_explorer.problems.lifting import basin_mass, solve_task
 from bsb_explorer.problems.lifting_settings import STAND_HIP_HEIGHT
@@ -24,8 +24,6 @@ from bsb_explorer.problems.op3_settings import BASIN_CHAIN_START, BASIN_COM_X, H
 
 MASS_GRID = tuple(round(0.1 * i, 1) for i in range(16))
 """Object masses of Fig. 6: 0 to 1.5 kg in steps of 0.1 kg."""
-COM_Y_SAMPLE = 0.22
-"""CoM height of the mass curve (Fig. 7), m."""
 BASIN_MASSES = (0.0, 0.6)
 
 
@@ -100,62 +98,15 @@ def basin_chains(mass: float, description: str = "paper", hip_height: float = 0.
              for x in (xs if BASIN_CHAIN_START[d] == "heel" else xs[::-1])] for d in ("forward", "backward")]
 
 
-def polynomial_fit(x: Sequence[float], y: Sequence[float],
-                   degrees: Sequence[int] = (3, 4, 5)) -> np.polynomial.Polynomial:
-    """Least-squares polynomial of the degree (3 to 5, as the paper) with the least leave-one-out error."""
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    best, best_err = None, np.inf
-    for degree in degrees:
-        if len(x) < degree + 2:
-            continue
-        err = 0.0
-        for i in range(len(x)):
-            mask = np.arange(len(x)) != i
-            err += (np.polynomial.Polynomial.fit(x[mask], y[mask], degree)(x[i]) - y[i]) ** 2
-        if err < best_err:
-            best, best_err = np.polynomial.Polynomial.fit(x, y, degree), err
-    if best is None:
-        raise ValueError("too few points for a cubic fit")
-    return best
-
-
-def mass_curve(points: Sequence[dict], com_y: float = COM_Y_SAMPLE) -> list[dict]:
-    """Fig. 7: the BSB at CoM height `com_y` per mass, from each mass's fit of BSB vs CoM height."""
-    out = []
-    for mass in sorted({p["condition"]["mass"] for p in points}):
-        good = [p for p in points if p["condition"]["mass"] == mass and p["success"]]
-        ys = [p["com_y"] for p in good]
-        if len(good) < 5 or not min(ys) <= com_y <= max(ys):
-            continue
-        fit = polynomial_fit(ys, [p["velocity"] for p in good])
-        out.append({"mass": mass, "velocity": float(fit(com_y))})
-    return out
-
-
-def critical_mass(curve: Sequence[dict]) -> float | None:
-    """The mass maximising the BSB, refined below the grid by the parabola through the best point
-    and its neighbours (the grid point itself where the best is at an end)."""
-    if not curve:
-        return None
-    masses = np.array([c["mass"] for c in curve])
-    speeds = np.abs([c["velocity"] for c in curve])
-    i = int(np.argmax(speeds))
-    if i == 0 or i == len(curve) - 1:
-        return float(masses[i])
-    a, b, _ = np.polyfit(masses[i - 1:i + 2], speeds[i - 1:i + 2], 2)
-    return float(-b / (2 * a)) if a < 0 else float(masses[i])
-
-
 def sweep_height(step_length: float, direction: str = "forward", description: str = "paper", **kwargs) -> dict:
-    """Fig. 6-8 for one step length: every point, the mass curve at CoM Y = 0.22 m, the critical mass."""
+    """Fig. 6-8 for one step length: every point, the mass curve at CoM Y = 0.22 m and its critical
+    mass with the interval within 0.5 % of the peak (`analysis.critical.reading`)."""
     points = run(height_chains(step_length, direction, description), **kwargs)
     curve = mass_curve(points)
-    best = max(curve, key=lambda c: abs(c["velocity"]), default=None)
     fixed = {"model": "op3", "step_length": step_length, "direction": direction, "description": description}
     return {"condition": fixed,
             "points": points,
-            "summary": {"mass_curve": curve, "com_y": COM_Y_SAMPLE, "critical_mass": critical_mass(curve),
-                        "peak_velocity": None if best is None else best["velocity"],
+            "summary": {"mass_curve": curve, "com_y": COM_Y_SAMPLE, **reading(curve),
                         "max_feasible_mass": max((p["condition"]["mass"] for p in points if p["success"]),
                                                  default=None)}}
 
@@ -194,13 +145,13 @@ def _store_one(store, result: dict) -> None:
 
 
 def chain_summary(points: Sequence[dict]) -> dict:
-    """Summary of one hip height's curve over the mass (critical, transition and largest feasible mass)."""
-    good = sorted((p for p in points if p["success"]), key=lambda p: p["condition"]["mass"])
-    curve = [{"mass": p["condition"]["mass"], "velocity": p["velocity"]} for p in good]
-    best = max(curve, key=lambda c: abs(c["velocity"]), default=None)
+    """Summary of one hip height's curve over the mass: critical mass with its interval within 0.5 %
+    of the peak (`analysis.critical.reading`), transition and largest feasible mass."""
+    ordered = sorted(points, key=lambda p: p["condition"]["mass"])
+    good = [p for p in ordered if p["success"]]
+    curve = [{"mass": p["condition"]["mass"], "velocity": p["velocity"] if p["success"] else None} for p in ordered]
     saturated = [p["condition"]["mass"] for p in good if p["active"]["torque_t0"]]
-    return {"critical_mass": critical_mass(curve), "peak_velocity": None if best is None else best["velocity"],
-            "transition_mass": saturated[0] if saturated else None,
+    return {**reading(curve), "transition_mass": saturated[0] if saturated else None,
             "max_feasible_mass": good[-1]["condition"]["mass"] if good else None,
             "com_y": good[0].get("com_y") if good else None}
 

@@ -29,6 +29,11 @@ READ_ONLY = textwrap.dedent("""
                     "/api/lifting?task=hold&constraint=bsb&mass=0.6", "/api/summary", "/api/models"):
             response = client.get(url)
             assert response.status_code == 200, (url, response.text)
+        # both critical-mass readings, with their intervals, are read from the stored points here
+        curve = client.get("/api/op3/mass-curve?com_y=0.22&step_length=0").json()
+        for reading in (curve, curve["com_y_reading"]):
+            low, high = reading["critical_mass_interval"]
+            assert low <= reading["critical_mass"] <= high, reading
     assert main(["summary", "--db", db, "--json"]) == 0
     loaded = [m for m in ("casadi", "pinocchio") if m in sys.modules]
     print("LOADED", loaded, file=sys.stderr)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from bsb_explorer import sweeps_op3
+from bsb_explorer.analysis import critical
 
 
 def test_run_skips_every_stored_condition_without_solving():
@@ -32,22 +33,19 @@ def test_run_resumes_and_reports_every_point():
 
 def test_polynomial_fit_picks_a_degree_between_three_and_five():
     x = np.linspace(0.19, 0.26, 21)
-    fit = sweeps_op3.polynomial_fit(x, 1 - 3 * (x - 0.2) ** 3)
+    fit = critical.polynomial_fit(x, 1 - 3 * (x - 0.2) ** 3)
     assert fit.degree() in (3, 4, 5)
     assert fit(0.22) == pytest.approx(1 - 3 * 0.02**3, abs=1e-9)
-
-
-def test_critical_mass_is_refined_below_the_grid():
-    curve = [{"mass": m, "velocity": 0.5 - (m - 0.73) ** 2} for m in np.arange(0, 1.51, 0.1)]
-    assert sweeps_op3.critical_mass(curve) == pytest.approx(0.73, abs=1e-9)
 
 
 def test_mass_curve_reads_each_mass_fit_at_the_sample_height():
     points = [{"condition": {"mass": m}, "success": True, "com_y": y, "velocity": m + y}
               for m in (0.0, 0.5) for y in np.linspace(0.19, 0.25, 8)]
-    curve = sweeps_op3.mass_curve(points, com_y=0.22)
+    curve = critical.mass_curve(points, com_y=0.22)
     assert [c["mass"] for c in curve] == [0.0, 0.5]
     assert [c["velocity"] for c in curve] == pytest.approx([0.22, 0.72], abs=1e-9)
+    # a height it cannot reach without extrapolating leaves the mass on the curve, unsolved
+    assert [c["velocity"] for c in critical.mass_curve(points, com_y=0.3)] == [None, None]
 
 
 def test_chain_summary_reads_critical_transition_and_largest_feasible_mass():
@@ -61,4 +59,7 @@ def test_chain_summary_reads_critical_transition_and_largest_feasible_mass():
     assert summary["critical_mass"] == pytest.approx(0.62, abs=1e-9)
     assert summary["transition_mass"] == 0.9
     assert summary["max_feasible_mass"] == 1.2
-    assert summary["peak_velocity"] == pytest.approx(0.5 - 0.02**2)
+    assert summary["peak_velocity"] == pytest.approx(0.5)  # the parabola's top, at the critical mass
+    # the band 0.5 - (m - 0.62)^2 >= 0.995 x 0.5 is [0.57, 0.67]; the chords between the 0.1 kg
+    # samples lie below the parabola, so they cross the level inside it: an inner bound
+    assert summary["critical_mass_interval"] == pytest.approx([0.585, 0.635])

@@ -7,6 +7,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
 
+from ..readings import curve_reading, op3_com_height
 from .deps import cached_response, point_response, query_openapi, read_query
 from .routes_bsb import NOT_STORED
 from .schemas import Basin, Curve, Op3BasinQuery, Op3HeightCurveQuery, Op3MassCurveQuery, Op3PointQuery, PointResult
@@ -42,7 +43,9 @@ async def height_curve(request: Request) -> Response:
             openapi_extra=query_openapi(Op3MassCurveQuery, EXAMPLE | {"com_y": 0.22}))
 async def mass_curve(request: Request) -> Response:
     """BSB velocity against object mass at the stored hip height whose initial CoM height is nearest
-    `com_y`, with the sweep's summary and critical mass."""
+    `com_y`, with the sweep's summary, its critical mass and the interval within 0.5 % of the peak
+    (read from the points), and in `com_y_reading` the paper's reading at `com_y` itself: each
+    mass's BSB from a polynomial fit over every stored hip height, with its critical mass."""
     query, store = read_query(request, Op3MassCurveQuery), request.app.state.store
     base = store.rounded("op3", query.model_dump(exclude={"com_y"}) | {"com_x": None})
 
@@ -52,7 +55,8 @@ async def mass_curve(request: Request) -> Response:
             return None
         hip_height, com_y = min(heights, key=lambda h: abs(h[1] - query.com_y))
         curve = store.curve("op3", base | {"hip_height": hip_height})
-        return {**curve, "com_y": com_y, "critical_mass": (curve["summary"] or {}).get("critical_mass")}
+        return {**curve, "com_y": com_y, **curve_reading(curve["points"]),
+                "com_y_reading": op3_com_height(store, base, query.com_y)}
 
     cached = request.app.state.cache.json(("op3-mass", query.com_y, *sorted(base.items())), base, build)
     return cached_response(request, cached, "no stored OP3 points for this condition")

@@ -231,7 +231,7 @@ class Curve(BaseModel):
     condition: dict[str, Any]
     stored: bool
     points: list[Point]
-    summary: dict[str, float | None] | None
+    summary: dict[str, Any] | None
 
 
 class Basin(BaseModel):

@@ -28,6 +28,7 @@ FAMILY = Family(
            "direction": ["forward"], "description": ["paper"]},
     chain="bsb_explorer.sweeps_op3:solve_chain",
     chains="bsb_explorer.sweeps_op3:basin_suite",
+    readings="bsb_explorer.readings:op3_summary_rows",
     routes="bsb_explorer.api.routes_op3",
     cli_solve=True,
     scene="bsb_explorer.viewer:op3_scene",

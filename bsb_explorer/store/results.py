@@ -15,6 +15,7 @@ import zstandard
 
 from .. import blobs, registry
 from ..conditions import condition_hash, stable_hash
+from ..family import resolve
 from .schema import OUTCOME, OUTCOME_JSON, connect, dicts, dumps, q, where
 
 # The keys of a result dict that have columns of their own; the rest goes into the blob.
@@ -291,19 +292,21 @@ class Results:
         return {"condition": condition, "stored": summary is not None, "points": points, "summary": summary}
 
     def summary(self) -> list[dict]:
-        """One row per finished sweep under current settings: its fixed condition and summary."""
+        """One row per finished sweep under current settings: its fixed condition and summary, as the
+        family reads them (`Family.readings`: from the stored points, and across sweeps)."""
         out = []
         for (model,) in self.db.execute("SELECT DISTINCT model FROM curves").fetchall():
             if model not in registry.names():
                 continue  # a family this build does not register: nothing of it is served
-            names = registry.get(model).parameters()
+            family = registry.get(model)
+            names = family.parameters()
             rows = self.db.execute(
                 f"SELECT {q(*names)}, summary FROM curves WHERE model = ? AND settings_hash = ? ORDER BY {q(*names)}",
                 [model, self.settings(model)[1]],
             ).fetchall()
-            for *values, summary in rows:
-                fixed = {n: v for n, v in zip(names, values) if v is not None}
-                out.append({"model": model, **fixed, **orjson.loads(summary)})
+            sweeps = [{"model": model, **{n: v for n, v in zip(names, values) if v is not None},
+                       **orjson.loads(summary)} for *values, summary in rows]
+            out += resolve(family.readings)(self, sweeps) if family.readings and sweeps else sweeps
         return out
 
     def export_rows(self, model: str, filters: dict) -> list[dict]:
