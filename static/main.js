@@ -11,7 +11,7 @@ import { applyUrl, configureInputs, PARAMS, readState, setInputs, TOGGLES, write
 import { data, loadData } from "./data.js";
 import { download, shownData, toCsv } from "./downloads.js";
 import { jobFor, onJobs, queueIfMissing, reducedJobCondition } from "./jobs.js";
-import { clicked, insideBasin } from "./panels-op3.js";
+import { clicked, criticalCaption, insideBasin } from "./panels-op3.js";
 import { CATCH_UP_MS, render, stale, watchPanels } from "./render.js";
 import { $, fmt, round, sameValue } from "./util.js";
 import { selectMotion, setupViewer, VIEW_KEY, viewerInfo, viewerUrl } from "./viewer.js";
@@ -62,6 +62,7 @@ function describe(s, d) {
         + ` ${fmt(sm.transition_mass)} kg${analytic}; feasible up to ${fmt(sm.max_feasible_mass)} kg.`);
     }
   }
+  $("fig7_critical").textContent = criticalCaption(d);
   if (d.op3?.masses.length && !sameValue(d.op3.mass, s.mass)) parts.push(`OP3 panels show the nearest stored mass, ${fmt(d.op3.mass, 2)} kg.`);
   $("condition_state").textContent = parts.join(" ");
 }

@@ -1,6 +1,6 @@
 /* The OP3 humanoid's panels, Figs. 6 to 9, and the basins and pendulum criteria the lifting panels reuse. */
 import { FOOT_LENGTH, G } from "./catalogue.js";
-import { axis, BASE_LAYOUT, bsbAxisTitle, bsbVsMass, COLORS, emptyFigure, extent, layout, massLine, RAMP_SCALE, rampOf } from "./figures.js";
+import { axis, BASE_LAYOUT, bsbAxisTitle, bsbVsMass, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, massLine, RAMP_SCALE, rampOf } from "./figures.js";
 import { fmt, interp } from "./util.js";
 
 const slLabel = (sl) => (sl > 0 ? `sl = ${fmt(sl / FOOT_LENGTH, 1)} fl (BoS ${fmt(1 + sl / FOOT_LENGTH, 1)} fl)` : "sl = 0 (BoS = fl)");
@@ -84,7 +84,45 @@ export const fig6 = (d) => op3HeightFigure(d, "Fig. 6 · OP3 BSB vs CoM height f
 export const fig8 = (d) => op3HeightFigure(d, "Fig. 8 · centroidal angular momentum rate at the onset vs CoM height",
   "dH<sub>c</sub>/dt(0) (N·m)", (p) => p.momentum_rates?.Hdot ?? null, false);
 
-/** Fig. 7: OP3 BSB vs object mass at a CoM height, with the critical mass per step length. */
+/** The critical mass of a reading ({critical_mass, critical_mass_interval, critical_mass_interval_open,
+ * peak_velocity}) as a marker with a horizontal bar over the masses within 0.5 % of the peak; an open
+ * end (the band reaches the last solved mass) is written "≥" / "≤". */
+function criticalMark(r, label) {
+  const [lo, hi] = r.critical_mass_interval ?? [r.critical_mass, r.critical_mass];
+  const [loOpen, hiOpen] = r.critical_mass_interval_open ?? [false, false];
+  const band = `${loOpen ? "≤ " : ""}${fmt(lo, 2)}–${hiOpen ? "≥ " : ""}${fmt(hi, 2)} kg`;
+  return { x: r.critical_mass, y: r.peak_velocity, minus: r.critical_mass - lo, plus: hi - r.critical_mass,
+    text: `${label}<br>within 0.5 % of the peak: ${band}` };
+}
+
+/** Fig. 7's caption: each step length's critical masses with the masses within 0.5 % of the peak. */
+export function criticalCaption(d) {
+  const o = d.op3;
+  if (!o?.massCurves) return "";
+  const band = (r) => `${fmt(r.critical_mass, 2)} (${fmt(r.critical_mass_interval[0], 2)}–${fmt(r.critical_mass_interval[1], 2)})`;
+  const rows = o.stepLengths.map((sl, k) => {
+    const c = o.massCurves[k];
+    const parts = [];
+    if (c.critical_mass !== null && c.critical_mass !== undefined) parts.push(`hip ${fmt(c.condition.hip_height, 4)} m ${band(c)}`);
+    const fit = c.com_y_reading;
+    if (fit && fit.critical_mass !== null) parts.push(`fit at CoM Y ${fmt(fit.com_y, 3)} m ${band(fit)}`);
+    return `${slLabel(sl)}: ${parts.join(", ") || "none"}`;
+  });
+  return `Critical mass, kg (in brackets: the masses within 0.5 % of the peak BSB). ${rows.join("; ")}.`;
+}
+
+/** A trace of critical-mass markers with their 0.5 % bars. */
+function criticalTrace(name, marks, symbol) {
+  return { type: "scatter", mode: "markers", name, x: marks.map((m) => m.x), y: marks.map((m) => m.y),
+    text: marks.map((m) => m.text), marker: { symbol, size: 11, color: "#111", line: { width: 2 } },
+    error_x: { type: "data", symmetric: false, array: marks.map((m) => m.plus), arrayminus: marks.map((m) => m.minus),
+      color: "#111", thickness: 1.6, width: 5 },
+    hovertemplate: `${name} %{x:.2f} kg<br>%{text}<extra></extra>` };
+}
+
+/** Fig. 7: OP3 BSB vs object mass at a CoM height, per step length: the stored sweep of the hip height
+ * nearest that height (solid) and the paper's reading, each mass's fit over every hip height (dashed),
+ * each with its critical mass and the masses within 0.5 % of its peak. */
 export function fig7(d) {
   const s = d.state;
   const o = d.op3;
@@ -92,25 +130,32 @@ export function fig7(d) {
   if (!o.stepLengths.length) return emptyFigure(title, "no OP3 results stored");
   const traces = [];
   const palette = ["#1f77b4", "#d62728", "#2ca02c"];
-  const crit = { x: [], y: [], text: [] };
+  const sweepMarks = [];
+  const fitMarks = [];
   o.stepLengths.forEach((sl, k) => {
     const c = o.massCurves[k];
+    const hip = c.condition.hip_height;
     const pts = c.points.filter((p) => p.success !== false && p.velocity !== null);
-    traces.push({ type: "scatter", mode: "lines+markers", name: slLabel(sl), x: pts.map((p) => p.mass), y: pts.map((p) => p.velocity),
-      customdata: pts.map(() => sl), line: { color: palette[k % 3], width: 2.2 }, marker: { size: 4 },
+    const short = sl > 0 ? `sl ${fmt(sl / FOOT_LENGTH, 1)} fl` : "sl 0";
+    traces.push({ type: "scatter", mode: "lines+markers", name: `${short}, hip ${fmt(hip, 3)} m`,
+      x: pts.map((p) => p.mass), y: pts.map((p) => p.velocity), line: { color: palette[k % 3], width: 2.2 }, marker: { size: 4 },
       hovertemplate: "m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s<extra>%{fullData.name}</extra>" });
-    const cm = c.summary?.critical_mass ?? c.critical_mass;
-    if (cm !== undefined && cm !== null) {
-      crit.x.push(cm);
-      crit.y.push(c.summary?.peak_velocity ?? interp(pts.map((p) => p.mass), pts.map((p) => p.velocity), cm));
-      crit.text.push(slLabel(sl));
+    if (c.critical_mass !== undefined && c.critical_mass !== null) {
+      sweepMarks.push(criticalMark(c, `${slLabel(sl)}, hip ${fmt(hip, 4)} m`));
+    }
+    const fit = c.com_y_reading;
+    const fitted = (fit?.mass_curve ?? []).filter((p) => p.velocity !== null);
+    if (fitted.length) {
+      traces.push({ type: "scatter", mode: "lines", name: `${short}, fit over hips`,
+        x: fitted.map((p) => p.mass), y: fitted.map((p) => p.velocity), line: { color: palette[k % 3], width: 1.6, dash: "dash" },
+        hovertemplate: "m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s (fit)<extra>%{fullData.name}</extra>" });
+      if (fit.critical_mass !== null) fitMarks.push(criticalMark(fit, `${slLabel(sl)}, fit at CoM Y ${fmt(fit.com_y, 3)} m`));
     }
   });
-  traces.push({ type: "scatter", mode: "markers", name: "critical mass", x: crit.x, y: crit.y, text: crit.text,
-    marker: { symbol: "circle-open", size: 11, color: "#111", line: { width: 2 } },
-    hovertemplate: "critical mass %{x:.2f} kg<br>%{text}<extra></extra>" });
+  traces.push(criticalTrace("critical mass", sweepMarks, "circle-open"));
+  if (fitMarks.length) traces.push(criticalTrace("critical mass (fit)", fitMarks, "diamond-open"));
   traces.push(massLine(o.mass, extent(traces.flatMap((t) => t.y))));
-  return bsbVsMass(title, traces, s.direction, { legend: { ...BASE_LAYOUT.legend, x: 0.99, xanchor: "right", y: 0.99 } });
+  return bsbVsMass(title, traces, s.direction, { legend: { ...LEGEND_BELOW, entrywidth: 0.5 } });
 }
 
 /** A basin as one closed polygon (forward boundary out, backward boundary back) and its samples. */

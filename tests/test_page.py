@@ -101,6 +101,25 @@ def test_every_stored_panel_is_drawn_with_labelled_axes(page):
     assert src.startswith(f"http://127.0.0.1:{livepage_viewer_port(page)}/?websocket=") and "%2Fview%2F" in src
 
 
+def test_fig7_marks_each_critical_mass_with_its_interval(page, live):
+    """Both readings of Fig. 7 carry a bar over the masses within 0.5 % of the peak, from the route's
+    numbers, and the caption says them."""
+    if page.evaluate("document.getElementById('fig7').closest('[hidden]') !== null"):
+        pytest.skip("no OP3 results in this database")
+    state = page.evaluate("Object.fromEntries(new URLSearchParams(location.search))")
+    for name, reading in (("critical mass", lambda c: c), ("critical mass (fit)", lambda c: c["com_y_reading"])):
+        t = page.evaluate("([id, name]) => { const t = document.getElementById(id).data.find((t) => t.name === name);"
+                          " return {x: Array.from(t.x), minus: Array.from(t.error_x.arrayminus),"
+                          " plus: Array.from(t.error_x.array)}; }", ["fig7", name])
+        assert t["x"], name
+        curve = httpx.get(f"{live.url}/api/op3/mass-curve", params={
+            "com_y": state.get("com_y", 0.22), "step_length": 0.0, "direction": "forward", "masses": "paper"}).json()
+        low, high = reading(curve)["critical_mass_interval"]
+        assert t["x"][0] == pytest.approx(reading(curve)["critical_mass"])
+        assert [t["x"][0] - t["minus"][0], t["x"][0] + t["plus"][0]] == pytest.approx([low, high])
+    assert "within 0.5 % of the peak" in page.text_content("#fig7_critical")
+
+
 def livepage_viewer_port(page) -> int:
     return int(page.evaluate("fetch('/api/viewer').then((r) => r.json()).then((v) => v.port)"))
 
