@@ -2,7 +2,8 @@
 
 Run: python scripts/results_op3.py [--db precomputed/bsb.sqlite]
 Every number is read from stored solves under the current solver settings; Fig. 7 and the critical
-masses come from `sweeps_op3.mass_curve` and `critical_mass` over those points.
+masses with their intervals within 0.5 % of the peak come from `readings` (`analysis.critical`) over
+those points.
 """
 
 from __future__ import annotations
@@ -11,8 +12,10 @@ import argparse
 from collections import Counter
 
 from bsb_explorer import paths
+from bsb_explorer.problems.op3_settings import STEP_LENGTHS
+from bsb_explorer.readings import curve_reading, op3_com_height
 from bsb_explorer.store import Store
-from bsb_explorer.sweeps_op3 import BASIN_MASSES, COM_Y_SAMPLE, STEP_LENGTHS, critical_mass, mass_curve
+from bsb_explorer.sweeps_op3 import BASIN_MASSES
 
 TABLE_MASSES = (0.0, 0.3, 0.6, 0.9, 1.2, 1.5)
 
@@ -42,22 +45,35 @@ def height_tables(store: Store, step_length: float) -> list[str]:
             for h in heights[::2]]
     fig8 = [[f"{h:.4f}", *(f"{at[(h, m)]['momentum_rates']['Hdot']:.3f}" if ok(at.get((h, m))) else "-"
                            for m in TABLE_MASSES)] for h in heights[::4]]
-    results = [{"condition": {"mass": p["mass"]}, "success": p["success"], "com_y": p["com_y0"],
-                "velocity": p["velocity"]} for p in points]
-    curve = mass_curve(results, COM_Y_SAMPLE)
-    critical = critical_mass(curve)
+    reading = op3_com_height(store, fixed)
+    curve = [c for c in reading["mass_curve"] if c["velocity"] is not None]
     title = f"step length {step_length:.4f} m"
+    per_height = [[f"{h:.4f}", *critical_cells(curve_reading([p for p in points if round(p["hip_height"], 4) == h]))]
+                  for h in heights]
     bump, h, m = smoothness(at, heights)
     return [f"#### Fig. 6: BSB velocity (m/s) vs hip height, {title} (forward)", "",
             *_table(["hip height (m)", "CoM Y at 0 kg (m)", *(f"{m} kg" for m in TABLE_MASSES)], fig6), "",
             f"Largest departure of a stored point from the mean of its two neighbours in hip height: "
             f"{bump:.2e} m/s (hip {h:.4f} m, {m} kg).", "",
-            f"Fig. 7 (BSB at CoM Y = {COM_Y_SAMPLE} m from each mass's polynomial fit over CoM height): "
+            f"Fig. 7 (BSB at CoM Y = {reading['com_y']} m from each mass's polynomial fit over CoM height): "
             + ", ".join(f"{c['mass']} kg: {c['velocity']:.3f}" for c in curve), "",
-            f"**Critical mass at CoM Y = {COM_Y_SAMPLE} m, {title}: "
-            + ("none" if critical is None else f"{critical:.3f} kg") + "**", "",
+            f"**Critical mass at CoM Y = {reading['com_y']} m, {title}: "
+            + " kg, within 0.5 % of the peak over ".join(critical_cells(reading)[:2]) + " kg**", "",
+            f"#### Critical mass per hip height, {title} (the masses within 0.5 % of the peak BSB)", "",
+            *_table(["hip height (m)", "critical mass (kg)", "within 0.5 % of the peak (kg)", "peak BSB (m/s)"],
+                    per_height), "",
             f"#### Fig. 8: angular momentum rate at onset Hdot_c(0) (N m) vs hip height, {title}", "",
             *_table(["hip height (m)", *(f"{m} kg" for m in TABLE_MASSES)], fig8), ""]
+
+
+def critical_cells(reading: dict) -> list[str]:
+    """A critical mass, its interval (an open end, where the band reaches the last solved mass,
+    written with <= / >=) and the peak BSB, as table cells."""
+    if reading["critical_mass"] is None:
+        return ["none", "-", "-"]
+    (low, high), (low_open, high_open) = reading["critical_mass_interval"], reading["critical_mass_interval_open"]
+    interval = f"{'<= ' if low_open else ''}{low:.3f} - {'>= ' if high_open else ''}{high:.3f}"
+    return [f"{reading['critical_mass']:.3f}", interval, f"{reading['peak_velocity']:.3f}"]
 
 
 def smoothness(at: dict, heights: list[float]) -> tuple[float, float, float]:
