@@ -18,7 +18,7 @@ def curve(f, masses=GRID, failed=()):
 
 
 def test_critical_mass_is_refined_below_the_grid():
-    assert critical.critical_mass(curve(lambda m: 0.5 - (m - 0.73) ** 2)) == pytest.approx(0.73, abs=1e-9)
+    assert critical.reading(curve(lambda m: 0.5 - (m - 0.73) ** 2))["critical_mass"] == pytest.approx(0.73, abs=1e-9)
 
 
 def test_interval_ends_where_the_chord_crosses_the_band():

@@ -47,12 +47,6 @@ def peak(curve: Sequence[dict]) -> tuple[float, float] | None:
     return float(m), float(max(speeds[i], a * m * m + b * m + c))
 
 
-def critical_mass(curve: Sequence[dict]) -> float | None:
-    """The mass maximising |velocity| (`peak`), None for a curve with no solved point."""
-    found = peak(curve)
-    return None if found is None else found[0]
-
-
 def _crossing(m0: float, v0: float, m1: float, v1: float, level: float) -> float:
     """Where the chord from (m0, v0) above `level` to (m1, v1) below it crosses `level`."""
     return m0 + (m1 - m0) * (v0 - level) / (v0 - v1)
@@ -60,7 +54,7 @@ def _crossing(m0: float, v0: float, m1: float, v1: float, level: float) -> float
 
 def peak_interval(curve: Sequence[dict], band: float = BAND) -> dict | None:
     """The interval around the critical mass over which |velocity| >= (1 - band) x peak:
-    {"interval": [low, high], "open": [low open, high open], "level": the threshold |velocity|}.
+    {"interval": [low, high], "open": [low open, high open]}.
     It is walked outwards from the best solved point along consecutive entries of `curve`; a failed
     entry or the end of the curve stops it (that end is open)."""
     found = peak(curve)
@@ -82,7 +76,7 @@ def peak_interval(curve: Sequence[dict], band: float = BAND) -> dict | None:
         else:
             ends.append(masses[i])
             open_.append(True)
-    return {"interval": [min(ends[0], found[0]), max(ends[1], found[0])], "open": open_, "level": level}
+    return {"interval": [min(ends[0], found[0]), max(ends[1], found[0])], "open": open_}
 
 
 def reading(curve: Sequence[dict], band: float = BAND) -> dict:
