@@ -62,7 +62,8 @@ def test_the_summary_carries_both_readings_of_the_shipped_op3_results(shipped):
         assert low <= r["critical_mass"] <= high
     # the per-height rows are read from their own stored points
     r = per_height[0]
-    points = shipped.curve("op3", {k: r[k] for k in ("hip_height", "step_length", "direction", "description")})["points"]
+    fixed = {k: r[k] for k in ("hip_height", "step_length", "direction", "description")}
+    points = shipped.curve("op3", fixed)["points"]
     assert r["critical_mass"] == curve_reading(points)["critical_mass"]
     solved = [abs(p["velocity"]) for p in points if p["success"]]
     assert max(solved) <= abs(r["peak_velocity"]) < max(solved) * (1 + critical.BAND)

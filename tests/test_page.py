@@ -112,8 +112,8 @@ def test_fig7_marks_each_critical_mass_with_its_interval(page, live):
                           " return {x: Array.from(t.x), minus: Array.from(t.error_x.arrayminus),"
                           " plus: Array.from(t.error_x.array)}; }", ["fig7", name])
         assert t["x"], name
-        curve = httpx.get(f"{live.url}/api/op3/mass-curve", params={
-            "com_y": state.get("com_y", 0.22), "step_length": 0.0, "direction": "forward", "description": "paper"}).json()
+        curve = httpx.get(f"{live.url}/api/op3/mass-curve", params={"com_y": state.get("com_y", 0.22),
+                          "step_length": 0.0, "direction": "forward", "description": "paper"}).json()
         low, high = reading(curve)["critical_mass_interval"]
         assert t["x"][0] == pytest.approx(reading(curve)["critical_mass"])
         assert [t["x"][0] - t["minus"][0], t["x"][0] + t["plus"][0]] == pytest.approx([low, high])
