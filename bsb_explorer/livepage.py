@@ -112,7 +112,9 @@ def open_page(browser: Any, url: str, timeout_ms: float = 30_000) -> tuple[Any, 
     the list that collects its console errors and uncaught exceptions from then on (iframes included)."""
     page = browser.new_page(viewport=VIEWPORT)
     errors: list[str] = []
-    page.on("console", lambda m: errors.append(f"console: {m.text}") if m.type == "error" else None)
+    # A console error's location names the resource that failed to load (a 404's address).
+    page.on("console", lambda m: errors.append(f"console: {m.text} {m.location.get('url', '')}".rstrip())
+            if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(f"exception: {e}"))
     page.goto(url)
     page.wait_for_function("document.body.dataset.ready === '1'", timeout=timeout_ms)

@@ -29,6 +29,7 @@ from urllib.parse import parse_qsl, urlsplit
 import numpy as np
 import viser
 import viser.transforms as vtf
+from viser import _messages as viser_messages
 
 from . import registry
 from .api.guard import LOOPBACK_NAMES, host_name
@@ -42,6 +43,17 @@ from .models.reduced import ReducedMechanism
 FORCE_SCALE = 0.004
 # Sphere radius per cube root of kg, so a drawn mass's volume grows with the mass it stands for.
 MASS_RADIUS = 0.022
+# Push arrow length per m/s of the CoM velocity at the onset (the BSB): 0.5 m/s draws 0.15 m, about
+# half the reduced mechanism's height.
+PUSH_SCALE = 0.3
+# The camera's vertical field of view (narrower than three.js' 75 degrees, which made the robot small
+# and distorted), and the frame shape it frames for: a phone's frame is about 1.2 wide per 1 high.
+CAMERA_FOV = float(np.radians(40.0))
+FRAME_ASPECT = 1.2
+FRAME_MARGIN = 1.3  # room around the robot and its support, as a factor of their extent
+# viser's notice that WebGL runs on the CPU covered a third of the embedded scene on machines without
+# a GPU (a projector's laptop, a headless browser); it is removed once a client connects.
+SOFTWARE_WEBGL_NOTICE = "webgl-software-rendering"
 
 Shape = Literal["box", "cylinder", "sphere"]
 RGB = tuple[int, int, int]
@@ -55,7 +67,19 @@ COLORS: dict[str, RGB] = {
     "force": (44, 160, 44),
     "bos": (255, 205, 80),
     "robot": (160, 170, 185),
+    "push": (191, 57, 137),
+    # The OP3's look: white shells on the trunk and head, dark grey limbs and feet.
+    "op3_shell": (236, 238, 241),
+    "op3_limb": (74, 80, 92),
+    "op3_foot": (40, 44, 52),
 }
+
+
+def op3_color(link: str) -> RGB:
+    """The OP3's colour for a link of the URDF without a material of its own."""
+    if link.startswith(("body", "head")):
+        return COLORS["op3_shell"]
+    return COLORS["op3_foot"] if "foot" in link else COLORS["op3_limb"]
 
 
 @dataclass(frozen=True)
@@ -86,15 +110,21 @@ class Animation:
     bodies: tuple[Body, ...]
     arrows: np.ndarray  # (n_frames, n_contacts, 2, 3): start and end of each contact-force arrow
     bos: np.ndarray  # (2, 3): heel and toe ends of the base of support on the ground
+    push: np.ndarray | None = None  # (2, 3): the push, from the CoM at the onset along its velocity
 
     def camera(self) -> tuple[np.ndarray, np.ndarray]:
-        """A side view (position, look-at) framing every body over the whole motion."""
-        points = np.concatenate([b.position for b in self.bodies] + [self.bos])
+        """A side view (position, look-at) framing the robot and its support over the whole motion:
+        far enough that their height fills the CAMERA_FOV and their length a FRAME_ASPECT frame."""
+        parts = [b.position for b in self.bodies] + [self.bos] + ([self.push] if self.push is not None else [])
+        points = np.concatenate(parts)
         lo, hi = points.min(axis=0), points.max(axis=0)
         centre = (lo + hi) / 2
-        size = float(max(hi[0] - lo[0], hi[2] - lo[2], 0.2))
-        # From the robot's right (-y), a little in front and above, far enough for a 50 degree view.
-        return centre + np.array([0.25, -1.7, 0.3]) * size, centre
+        half_tan = np.tan(CAMERA_FOV / 2)
+        height, length = hi[2] - lo[2], hi[0] - lo[0]
+        distance = FRAME_MARGIN * max(height / 2 / half_tan, length / 2 / (half_tan * FRAME_ASPECT), 0.15)
+        # From the robot's right (-y), a little in front and above.
+        direction = np.array([0.2, -1.0, 0.22])
+        return centre + distance * direction / np.linalg.norm(direction), centre
 
     @property
     def n_frames(self) -> int:
@@ -262,7 +292,7 @@ def _urdf_bodies(result: dict, traj: dict, n: int, urdf: str) -> tuple[list[Body
     bodies = []
     for i, vis in enumerate(urdf_visuals(urdf)):
         pose = poses[vis.link] @ vis.origin
-        bodies.append(Body(f"{vis.link}/{i}", vis.shape, vis.size, vis.color or COLORS["robot"],
+        bodies.append(Body(f"{vis.link}/{i}", vis.shape, vis.size, vis.color or op3_color(vis.link),
                            pose.translation(), pose.rotation().wxyz))
     mass = float(result["condition"].get("mass", 0.0))
     if mass > 0:
@@ -330,7 +360,16 @@ def animation_from_result(result: dict, urdf: str | Callable[[str], str] | None 
     contact_bodies, arrows = _contact_markers(traj, n, soles)
     bodies += contact_bodies
     bos = plane_to_scene(np.array([[heel, 0.0], [toe, 0.0]]))
-    return Animation(_title(result), t, tuple(bodies), arrows, bos)
+    return Animation(_title(result), t, tuple(bodies), arrows, bos, _push(result, com[0]))
+
+
+def _push(result: dict, com0: np.ndarray) -> np.ndarray | None:
+    """The push of a BSB result: an arrow from the onset CoM along the CoM velocity it gives (the BSB),
+    PUSH_SCALE long per m/s; None for a motion without one (a lifting task)."""
+    v = result.get("velocity")
+    if v is None:
+        return None
+    return np.stack([com0, com0 + PUSH_SCALE * plane_to_scene(np.array([float(v), 0.0]))])
 
 
 _TITLE_UNITS = {"mass": "kg", "hip_height": "m", "step_length": "m", "com_x": "m", "torque_scale": "x tau_ref",
@@ -360,6 +399,11 @@ VIEW_PATH = "/view/"  # a page's viser client connects to ws://host:port/view/<i
 MAX_REMEMBERED_VIEWS = 256  # selections kept for views whose frame is not connected (yet, or any more)
 
 
+def _hide_notice(client: Any) -> None:
+    """Remove viser's software-WebGL notice from a client's page (a no-op where it was not shown)."""
+    client._websock_connection.queue_message(viser_messages.RemoveNotificationMessage(SOFTWARE_WEBGL_NOTICE))
+
+
 class _View:
     """One viser client's own view: its scene nodes, its player controls, its motion and clock.
 
@@ -374,6 +418,7 @@ class _View:
         self._anim: Animation | None = None
         self._handles: dict[str, Any] = {}  # scene handles by body name
         self._arrows: Any = None
+        self._push: Any = None
         self.selected: dict | None = None
         self._clock = 0.0  # seconds into the animation
         self._frame: int | None = None  # the sample drawn last, None when the scene was rebuilt
@@ -406,8 +451,11 @@ class _View:
         with self.client.atomic():
             for handle in self._handles.values():
                 handle.remove()
-            if self._arrows is not None:
-                self._arrows.remove()
+            for handle in (self._arrows, self._push):
+                if handle is not None:
+                    handle.remove()
+            self._push = None if anim.push is None else scene.add_arrows(
+                "/push", anim.push[None], COLORS["push"], shaft_radius=0.004, head_radius=0.011, head_length=0.022)
             self._handles = {b.name: self._add_body(b) for b in anim.bodies}
             self._arrows = scene.add_arrows(
                 "/forces", anim.arrows[0] if anim.arrows.shape[1] else np.zeros((0, 2, 3)), COLORS["force"],
@@ -417,6 +465,7 @@ class _View:
                 "/bos", anim.bos[None] + [0.0, -0.035, 0.001], COLORS["bos"], thickness=0.008)
             self._anim, self._clock, self._frame = anim, 0.0, None
             self.client.camera.position, self.client.camera.look_at = anim.camera()
+            _hide_notice(self.client)  # again: a client may show it after it connected
             self.selected = selected
             self._title.content = f"**{anim.title}**"
             self._time.max = max(float(anim.t[-1] - anim.t[0]), 0.01)
@@ -490,6 +539,9 @@ class Viewer:
         self.server.gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
         # A small floating panel in the top-right corner leaves the embedded frame to the robot.
         self.server.gui.main_panel.float(x=-6, y=6, width=230)
+        # Minimised to its bar: on a phone's frame the open panel covered the robot; a click opens it.
+        self.server.gui.main_panel.minimize()
+        self.server.initial_camera.fov = CAMERA_FOV
         self.server.scene.set_up_direction("+z")
         # Only the ground is drawn for everyone: it holds nothing a client could change.
         self.server.scene.add_grid("/ground", width=0.8, height=0.5, cell_size=0.05, section_size=0.25,
@@ -543,6 +595,7 @@ class Viewer:
                 return
         key = path[len(VIEW_PATH):] if path.startswith(VIEW_PATH) else None
         key = key if key is not None and VIEW_KEY.match(key) else None
+        _hide_notice(client)
         with self._lock:
             view = _View(client, self._lock)
             self._views[client.client_id] = (key, view)

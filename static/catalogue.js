@@ -10,6 +10,7 @@ export let BOS_REF; // m, the reduced mechanism's reference BoS
 export let FOOT_LENGTH; // m, the OP3 foot length fl
 export let QDOT_MAX; // rad/s, the reduced mechanism's joint speed limit (servo no-load speed)
 export let LIFT_HIP; // m, hip height of the lifting tasks' standing pose (paper Sec. 8)
+export let MECH = {}; // the reduced mechanism's constants (masses, lengths, bos_ref, gravity), for eq. 10's bounds
 
 export const catalogue = {
   models: {}, // name -> parameters from /api/models
@@ -28,7 +29,8 @@ export async function loadCatalogue(fresh = false) {
     getJSON("/api/summary", {}, { fresh }), getJSON("/api/health", {}, { fresh })]);
   for (const m of models.models) catalogue.models[m.name] = m.parameters;
   const constants = Object.fromEntries(models.models.map((m) => [m.name, m.constants]));
-  ({ gravity: G, tau_ref: TAU_REF, bos_ref: BOS_REF, qdot_max: QDOT_MAX } = constants.reduced);
+  MECH = constants.reduced;
+  ({ gravity: G, tau_ref: TAU_REF, bos_ref: BOS_REF, qdot_max: QDOT_MAX } = MECH);
   FOOT_LENGTH = constants.op3.foot_length;
   LIFT_HIP = constants.lifting.stand_hip_height;
   catalogue.reduced.clear();

@@ -2,9 +2,11 @@
 import { catalogue, FOOT_LENGTH } from "./catalogue.js";
 import { $ } from "./util.js";
 
+// op3_mass is the mass an OP3 click chose for the OP3 panels alone; empty, they follow the mass slider.
 export const PARAMS = ["mass", "torque_scale", "bos_scale", "step_length", "hip_height", "direction", "com_y",
-  "family", "cop_margin"];
-export const TOGGLES = ["show_reduced", "show_op3", "show_lifting", "show_viewer", "overlay_lipm", "overlay_cop", "all_curves"];
+  "family", "cop_margin", "op3_mass"];
+export const TOGGLES = ["show_reduced", "show_op3", "show_lifting", "show_viewer", "overlay_lipm", "overlay_cop", "all_curves",
+  "projector"];
 
 // Sliders move in steps finer than the stored grids, so a condition between grid values can be asked for.
 const SLIDER_STEP = { torque_scale: 0.05, bos_scale: 0.05, mass: 0.05 };
@@ -13,6 +15,8 @@ const NUMERIC = new Set(["mass", "torque_scale", "bos_scale", "step_length", "hi
 export function readState() {
   const s = {};
   for (const k of PARAMS) s[k] = NUMERIC.has(k) ? Number($(k).value) : $(k).value;
+  s.op3_mass = s.op3_mass === "" ? null : Number(s.op3_mass);
+  s.narrow = matchMedia("(max-width: 600px)").matches; // a phone: charts lay out their subplots for it
   for (const k of TOGGLES) s[k] = $(k).checked;
   return s;
 }
@@ -25,7 +29,7 @@ export function writeUrl(state) {
   clearTimeout(urlTimer);
   urlTimer = setTimeout(() => {
     const q = new URLSearchParams();
-    for (const k of PARAMS) q.set(k, String(state[k]));
+    for (const k of PARAMS) if (state[k] !== null) q.set(k, String(state[k]));
     for (const k of TOGGLES) q.set(k, state[k] ? "1" : "0");
     history.replaceState(null, "", `${location.pathname}?${q}${location.hash}`);
   }, 200);
@@ -61,6 +65,10 @@ export function configureInputs() {
   setRange("hip_height", hips[0], hips[hips.length - 1], op3.hip_height?.step ?? 0.0035, op3.hip_height?.grid ?? []);
 }
 
+/** Set inputs by id: booleans tick checkboxes, anything else is a value. */
 export function setInputs(values) {
-  for (const [k, v] of Object.entries(values)) $(k).value = v;
+  for (const [k, v] of Object.entries(values)) {
+    if (typeof v === "boolean") $(k).checked = v;
+    else $(k).value = v;
+  }
 }

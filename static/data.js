@@ -1,6 +1,7 @@
 /* The data the panels are drawn from, for one state, loaded through the REST client's cache. */
 import { getJSON } from "./api.js";
 import { catalogue, FOOT_LENGTH, LIFT_HIP, op3Key, reducedKey, reducedStored } from "./catalogue.js";
+import { basinJob } from "./jobs.js";
 import { round, sameValue } from "./util.js";
 
 // The families of the paper's Fig. 4 (left: torque limits at BoS_ref; right: BoS sizes at tau_ref).
@@ -73,7 +74,7 @@ export async function loadData(s) {
   d.op3 = { stepLengths: sls, curves: {}, masses: [] };
   if (s.show_op3 && sls.length) {
     d.op3.masses = await op3Masses(sls[0], dir);
-    d.op3.mass = nearest(d.op3.masses, s.mass);
+    d.op3.mass = nearest(d.op3.masses, s.op3_mass ?? s.mass);
     await Promise.all(sls.map(async (sl) => {
       d.op3.curves[sl] = await Promise.all(d.op3.masses.map((m) => heightCurve(m, sl, dir)));
     }));
@@ -83,6 +84,7 @@ export async function loadData(s) {
     d.op3.basinStep = sl;
     d.op3.basinZ = comHeight(d.op3.curves[sl][d.op3.masses.indexOf(d.op3.mass)], s.hip_height);
     d.op3.basins = await Promise.all([0, d.op3.mass].map((m) => basin(nearest(d.op3.masses, m), s.hip_height, sl)));
+    d.op3.basinJob = basinJob(d.op3.mass, s.hip_height, sl);
   }
   if (s.show_lifting && catalogue.lifting) {
     const [hold, holdCop, release] = await Promise.all([lifting("hold", "bsb"), lifting("hold", "cop-margin"),

@@ -1,10 +1,14 @@
 /* Building blocks of the figures: colours, layout and axes, marks, and the BSB-vs-mass chart. */
 import { fmt } from "./util.js";
 
+/* Categorical colours from the Okabe-Ito set (told apart with the common colour-vision deficiencies);
+ * the limits keep one colour each on every chart. */
 export const COLORS = {
-  cop: "#4c78a8", both: "#9d6bb0", torque: "#e45756", speed: "#f2b447", other: "#9aa3ad", infeasible: "#e6e8eb",
-  lipm: "#222", copMargin: "#8c564b", selected: "#111", basin0: "#9ecae1", basin: "#fdae6b",
+  cop: "#0072b2", both: "#cc79a7", torque: "#d55e00", speed: "#e69f00", other: "#8c959f", infeasible: "#e6e8eb",
+  lipm: "#222", copMargin: "#8c564b", selected: "#111", basin0: "#56b4e9", basin: "#e69f00", limit: "#8c959f",
 };
+/** Colours for a few unordered series (joints, step lengths). */
+export const SERIES = ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000"];
 export const ACTIVE_LABEL = {
   cop: "CoP bound", both: "CoP + torque", torque: "torque limit", speed: "joint speed limit", other: "other limit",
   infeasible: "infeasible",
@@ -22,11 +26,11 @@ function ramp(t) {
   const f = (x - s0) / (s1 - s0);
   return `rgb(${c0.map((v, k) => Math.round(v + f * (c1[k] - v))).join(",")})`;
 }
-/** Colours for the members of a family ordered by a parameter value. */
+/** Colours for the members of a family ordered by a parameter value, evenly spaced along the ramp
+ * by rank: by value, 0.2 and 0.3 tau_ref of the family 0.2 to 2 got nearly the same purple. */
 export const rampOf = (values) => {
-  const lo = Math.min(...values);
-  const span = Math.max(...values) - lo;
-  return (v) => ramp(span > 0 ? (v - lo) / span : 0.4);
+  const sorted = [...new Set(values)].sort((a, b) => a - b);
+  return (v) => ramp(sorted.length > 1 ? sorted.indexOf(v) / (sorted.length - 1) : 0.4);
 };
 
 export const BASE_LAYOUT = {
@@ -49,6 +53,8 @@ export const axis = (title, extra = {}) => ({ ...AXIS, title: { text: title, sta
 /** A horizontal legend under the x axis title, so it never hides the curves. */
 export const LEGEND_BELOW = { ...BASE_LAYOUT.legend, orientation: "h", x: 0, xanchor: "left", y: -0.2, yanchor: "top", borderwidth: 0,
   entrywidth: 0.25, entrywidthmode: "fraction" };
+/** The same for entries of long names, each as wide as its text. */
+export const LEGEND_BELOW_WIDE = { ...LEGEND_BELOW, entrywidth: 0, entrywidthmode: "pixels" };
 
 export function layout(title, extra = {}) {
   return { ...BASE_LAYOUT, title: { ...BASE_LAYOUT.title, text: title }, ...extra };
@@ -101,7 +107,8 @@ export function classify(p) {
 }
 
 export const bsbAxisTitle = (dir) => (dir === "forward" ? "BSB: max CoM X velocity (m/s)" : "BSB: min CoM X velocity (m/s)");
-export const massAxis = () => axis("object mass m<sub>object</sub> (kg)", { rangemode: "tozero" });
+// The axis pads its range for markers (rangemode "tozero" would cut a marker at 0 kg in half).
+export const massAxis = () => axis("object mass m<sub>object</sub> (kg)");
 
 /** A chart of the BSB against the object mass; its last trace is a selection mark (a caller with more
  * marks says how many). */
@@ -109,3 +116,66 @@ export function bsbVsMass(title, traces, direction, extra) {
   return { data: traces, marks: 1, layout: layout(title, { xaxis: massAxis(), yaxis: axis(bsbAxisTitle(direction)), ...extra }) };
 }
 export const scaleLabel = (c) => `τ<sub>UB</sub> ${fmt(c.ts)}·τ<sub>ref</sub>, BoS ${fmt(c.bs)}·BoS<sub>ref</sub>`;
+
+/** A figure for a projector: large type, black ink, darker grid, thicker lines and bigger markers. */
+export function projectorTheme(fig) {
+  const L = fig.layout;
+  const ink = (f, size) => ({ ...(f ?? {}), size, color: "#000" });
+  // Titles over two lines (the large type no longer fits one) and legend entries as wide as their text.
+  const layoutOut = { ...L, font: ink(L.font, 16),
+    title: { ...L.title, text: L.title?.text?.replace(" · ", "<br>"), font: ink(L.title?.font, 18) },
+    margin: { ...BASE_LAYOUT.margin, ...L.margin } };
+  layoutOut.margin = { ...layoutOut.margin, l: layoutOut.margin.l + 14, b: layoutOut.margin.b + 30, t: layoutOut.margin.t + 26 };
+  if (L.legend) layoutOut.legend = { ...L.legend, font: ink(L.legend.font, 14), ...(L.legend.orientation === "h" ? { entrywidth: 0, entrywidthmode: "pixels" } : {}) };
+  if (L.annotations) layoutOut.annotations = L.annotations.map((a) => ({ ...a, font: ink(a.font, Math.max(a.font?.size ?? 12, 14)) }));
+  for (const k of Object.keys(L).filter((k) => /^[xy]axis\d*$/.test(k))) {
+    layoutOut[k] = { ...L[k], gridcolor: "#b9bec6", linecolor: "#000", zerolinecolor: "#6e7781", tickfont: ink(L[k].tickfont, 14) };
+    if (L[k].title) layoutOut[k].title = { ...L[k].title, font: ink(L[k].title.font, 16) };
+  }
+  const data = fig.data.map((t) => {
+    const out = { ...t };
+    if (t.line) out.line = { ...t.line, width: Math.max(2.4, 1.6 * (t.line.width ?? 1.6)) };
+    if (t.marker && t.type !== "bar" && typeof t.marker.size === "number") out.marker = { ...t.marker, size: t.marker.size * 1.3 };
+    if (t.opacity) out.opacity = Math.max(t.opacity, 0.9);
+    return out;
+  });
+  return { ...fig, data, layout: layoutOut };
+}
+
+/** Highlight the line trace under the pointer (drawn twice as wide) so that a click's curve is seen
+ * before the click; the width goes back when the pointer leaves it or the chart is redrawn. */
+export function highlightOnHover(gd) {
+  let lit = null; // {i, trace, width} of the highlighted trace
+  const restore = () => {
+    if (lit && gd.data[lit.i] === lit.trace) Plotly.restyle(gd, { "line.width": lit.width }, [lit.i]);
+    lit = null;
+  };
+  gd.on("plotly_hover", (ev) => {
+    const p = ev.points?.[0];
+    if (!p || !String(p.data.mode ?? "").includes("lines") || p.data.type !== "scatter" || p.data.fill === "toself") return;
+    if (lit?.i === p.curveNumber && gd.data[lit.i] === lit.trace) return;
+    restore();
+    const trace = gd.data[p.curveNumber];
+    lit = { i: p.curveNumber, trace, width: trace.line?.width ?? 2 };
+    Plotly.restyle(gd, { "line.width": lit.width * 2 + 1.5 }, [lit.i]);
+  });
+  gd.on("plotly_unhover", restore);
+}
+
+/** A figure for a phone's width: its title over two lines, legends under the axes with entries as wide
+ * as their text (fixed-width entries overlapped), smaller type. */
+export function narrowLayout(fig) {
+  const L = fig.layout;
+  const title = L.title?.text ? { ...L.title, text: L.title.text.replace(" · ", "<br>"), font: { ...L.title.font, size: 13 } } : L.title;
+  const margin = { ...BASE_LAYOUT.margin, ...L.margin };
+  margin.t += title?.text?.includes("<br>") ? 16 : 0;
+  let legend = L.legend;
+  if (legend && legend.x > 1) {
+    legend = { ...LEGEND_BELOW_WIDE, y: -0.2 };
+    margin.r = 14;
+    margin.b = Math.max(margin.b ?? 54, 150);
+  } else if (legend?.orientation === "h") legend = { ...legend, entrywidth: 0, entrywidthmode: "pixels" };
+  const out = { ...L, title, margin, font: { ...L.font, size: 11 } };
+  if (legend) out.legend = legend;
+  return { ...fig, layout: out };
+}

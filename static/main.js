@@ -5,16 +5,20 @@
  * redrawn only when the state or data it depends on changed, so a slider move touches few charts.
  * Conditions that are not stored are queued with POST /api/solves and drawn when their job is done.
  * This module owns that loop (update, redraw), the page's sections, the clicks and the start. */
-import { cache } from "./api.js";
-import { BOS_REF, catalogue, loadCatalogue, TAU_REF } from "./catalogue.js";
+import { cache, getJSON } from "./api.js";
+import { BOS_REF, catalogue, LIFT_HIP, loadCatalogue, TAU_REF } from "./catalogue.js";
+import { pin, setPin, withPinned } from "./compare.js";
 import { applyUrl, configureInputs, PARAMS, readState, setInputs, TOGGLES, writeUrl } from "./controls.js";
 import { data, loadData } from "./data.js";
-import { download, shownData, toCsv } from "./downloads.js";
-import { jobFor, onJobs, queueIfMissing, reducedJobCondition } from "./jobs.js";
-import { clicked, criticalCaption, insideBasin } from "./panels-op3.js";
+import { download, exportConfig, fileName, shownData, toCsv } from "./downloads.js";
+import { highlightOnHover, narrowLayout, projectorTheme } from "./figures.js";
+import { jobFor, onJobs, queueBasin, queueIfMissing, reducedJobCondition } from "./jobs.js";
+import { bindLesson, describeLesson, eq10Note, goTo, lesson, lessonNotes, stepFromHash } from "./lesson.js";
+import { PANELS } from "./panels.js";
+import { basinSampled, clicked, criticalCaption, insideBasin } from "./panels-op3.js";
 import { CATCH_UP_MS, render, stale, watchPanels } from "./render.js";
 import { $, fmt, round, sameValue } from "./util.js";
-import { selectMotion, setupViewer, VIEW_KEY, viewerInfo, viewerUrl } from "./viewer.js";
+import { PIN_VIEW_KEY, selectMotion, setupViewer, VIEW_KEY, viewerInfo, viewerUrl, VIEWS } from "./viewer.js";
 
 // The 3D view starts loading once every panel is drawn: viser's start (its scripts, and WebGL shaders
 // compiled on the CPU where there is no GPU) shares the page's main thread and held the charts back by
@@ -26,9 +30,15 @@ function showSections(s) {
   $("sec_op3").hidden = !s.show_op3;
   $("sec_lifting").hidden = !s.show_lifting;
   $("viewer_panel").hidden = !s.show_viewer || !viewerInfo;
-  // A hidden 3D view is unloaded, so its WebGL loop stops costing the page.
-  const src = viewerInfo && s.show_viewer && viewerMayLoad ? viewerUrl() : "about:blank";
+  // A hidden 3D view is unloaded, so its WebGL loop stops costing the page; the pinned one lives
+  // while a condition is pinned.
+  const live = viewerInfo && s.show_viewer && viewerMayLoad;
+  const src = live ? viewerUrl(VIEW_KEY) : "about:blank";
   if ($("viewer_frame").src !== src) $("viewer_frame").src = src;
+  const pinSrc = live && pin.state ? viewerUrl(PIN_VIEW_KEY) : "about:blank";
+  if ($("viewer_frame_pin").src !== pinSrc) $("viewer_frame_pin").src = pinSrc;
+  $("viewer_pin_box").hidden = !pin.state;
+  document.body.classList.toggle("projector", s.projector);
   // OP3 inputs mean nothing until OP3 results are stored.
   for (const id of ["step_length", "hip_height", "com_y"]) {
     $(id).disabled = catalogue.op3.size === 0;
@@ -57,14 +67,22 @@ function describe(s, d) {
   } else {
     const sm = d.selectedCurve?.summary;
     if (sm) {
-      const analytic = sm.analytic_transition_mass > 0 ? ` (eq. 10: ${fmt(sm.analytic_transition_mass)} kg)` : "";
       parts.push(`Critical mass ${fmt(sm.critical_mass)} kg, peak BSB ${fmt(sm.peak_velocity, 3)} m/s; transition mass`
-        + ` ${fmt(sm.transition_mass)} kg${analytic}; feasible up to ${fmt(sm.max_feasible_mass)} kg.`);
+        + ` ${fmt(sm.transition_mass)} kg; feasible up to ${fmt(sm.max_feasible_mass)} kg.`, eq10Note(sm, s.torque_scale, s.bos_scale));
     }
   }
   $("fig7_critical").textContent = criticalCaption(d);
-  if (d.op3?.masses.length && !sameValue(d.op3.mass, s.mass)) parts.push(`OP3 panels show the nearest stored mass, ${fmt(d.op3.mass, 2)} kg.`);
-  $("condition_state").textContent = parts.join(" ");
+  if (d.op3?.masses.length && s.op3_mass === null && !sameValue(d.op3.mass, s.mass)) {
+    parts.push(`OP3 panels show the nearest stored mass, ${fmt(d.op3.mass, 2)} kg.`);
+  }
+  $("op3_state").hidden = s.op3_mass === null;
+  // Fig. 9's basin at this mass and pose, when it is not solved and not being solved, can be asked for.
+  const o = d.op3;
+  const unsolved = o?.basins && !o.basinJob && o.mass > 0 && !basinSampled(o.basins[1]);
+  $("basin_solve").hidden = !unsolved;
+  if (unsolved) $("basin_solve").textContent = `Solve this basin: ${fmt(o.mass, 1)} kg at hip ${fmt(s.hip_height, 4)} m (about 30 OP3 solves, minutes)`;
+  $("op3_mass_out").textContent = `${fmt(d.op3?.mass ?? s.op3_mass, 1)} kg`;
+  $("condition_state").innerHTML = parts.join(" ");
 }
 
 let lastData = null;
@@ -97,9 +115,12 @@ async function redraw(everything) {
   writeUrl(s);
   showSections(s);
   const d = await loadData(s);
+  // The pinned condition's data, for the panels it changes (the lifting tasks do not depend on it).
+  if (pin.state) d.pinned = await loadData({ ...pin.state, show_reduced: s.show_reduced, show_op3: s.show_op3, show_lifting: false });
   lastData = d;
   describe(s, d);
-  const drawn = await render(d, everything, CLICKS);
+  describeLesson(d);
+  const drawn = await render(d, everything, HOOKS);
   const ms = performance.now() - t0;
   document.body.dataset.renders = String(Number(document.body.dataset.renders ?? 0) + 1);
   document.body.dataset.stale = String(stale.size);
@@ -117,28 +138,36 @@ async function refreshStored() {
   for (const url of [...cache.keys()]) if (!url.startsWith("/api/bsb/point")) cache.delete(url);
   await loadCatalogue(true);
   data.version += 1;
-  update();
+  // The 3D view follows: a solve that just finished plays its motion.
+  await update();
+  selectReduced();
 }
 
+const reducedCondition = (s) => ({ model: "reduced", torque_scale: round(s.torque_scale), bos_scale: round(s.bos_scale),
+  mass: round(s.mass), direction: s.direction });
+
+/** Play the selected reduced motion: that of the state the panels were last drawn from (the inputs
+ * may have moved on since; a stored motion of that state is known to exist). */
 function selectReduced() {
-  const s = readState();
   if (!lastData?.point) return;
-  selectMotion("reduced", { model: "reduced", torque_scale: round(s.torque_scale), bos_scale: round(s.bos_scale), mass: round(s.mass), direction: s.direction });
+  selectMotion("reduced", reducedCondition(lastData.state));
 }
 
 /** Clicks on drawn points: reduced curves select that condition and mass, OP3 curves that pose. */
 function onReducedClick(ev) {
   const p = ev.points?.[0];
   if (!p || !Array.isArray(p.customdata) || p.customdata.length < 2) return;
-  setInputs({ torque_scale: p.customdata[0], bos_scale: p.customdata[1], mass: round(p.x, 4) });
+  setInputs({ torque_scale: p.customdata[0], bos_scale: p.customdata[1], mass: round(p.x, 4), op3_mass: "" });
   update().then(selectReduced);
 }
 
+/** A click on an OP3 point selects its mass for the OP3 panels only (the reduced panels keep the
+ * slider's mass unless the OP3 mass is linked to it) and plays its motion. */
 function onOp3Click(ev) {
   const p = ev.points?.[0];
   if (!p || !Array.isArray(p.customdata) || p.customdata.length < 3) return;
   const [mass, hip, sl] = p.customdata;
-  setInputs({ mass, hip_height: hip, step_length: sl });
+  setInputs({ op3_mass: mass, hip_height: hip, step_length: sl });
   update();
   selectMotion("op3", { model: "op3", mass, hip_height: hip, step_length: sl, direction: readState().direction });
 }
@@ -146,8 +175,27 @@ function onLiftingClick(ev) {
   const condition = ev.points?.[0]?.data?.meta;
   if (condition?.model === "lifting") selectMotion("lifting", condition);
 }
-const CLICKS = { fig4_torque: onReducedClick, fig4_bos: onReducedClick, fig5: onReducedClick, fig6: onOp3Click, fig8: onOp3Click,
-  fig10: onLiftingClick, fig13: onLiftingClick };
+const CLICKS = { fig4_torque: onReducedClick, fig4_bos: onReducedClick, fig5: onReducedClick, fig6: onOp3Click, fig7: onOp3Click,
+  fig8: onOp3Click, fig10: onLiftingClick, fig13: onLiftingClick };
+
+/** What render() asks of the page: handlers, and the figure as this page draws it (the pinned
+ * condition beside the current one, the lesson's notes, the projector theme). */
+const HOOKS = {
+  bind(id, gd) {
+    if (CLICKS[id]) gd.on("plotly_click", CLICKS[id]);
+    if (CLICKS[id] && id !== "fig9") highlightOnHover(gd);
+  },
+  key: (id, d) => [d.pinned ? PANELS.find((p) => p.id === id).inputs(d.pinned) : null, lesson.step, d.state.projector, d.state.narrow],
+  decorate(id, fig, d) {
+    let out = fig;
+    if (d.pinned && fig.data.length) out = withPinned(out, PANELS.find((p) => p.id === id).fig(d.pinned));
+    const notes = lessonNotes(id, d);
+    if (notes.length) out = { ...out, layout: { ...out.layout, annotations: [...(out.layout.annotations ?? []), ...notes] } };
+    if (d.state.narrow) out = narrowLayout(out);
+    return d.state.projector ? projectorTheme(out) : out;
+  },
+  config: exportConfig,
+};
 
 function bindBasinClicks() {
   // A press anywhere in Fig. 9's plot area tests that CoM state, not only presses on drawn points.
@@ -161,6 +209,10 @@ function bindBasinClicks() {
     if (e.clientX < box.left || e.clientX > box.right || e.clientY < box.top || e.clientY > box.bottom) return;
     const x = gd._fullLayout.xaxis.p2d(e.clientX - box.left);
     const v = gd._fullLayout.yaxis.p2d(e.clientY - box.top);
+    if (!basinSampled(o.basins[1])) {
+      $("basin_answer").textContent = `BSB(${fmt(o.mass, 1)} kg) is not solved at this pose yet.`;
+      return;
+    }
     const inside = insideBasin(o.basins[1], x, v);
     clicked.basin = { x, v, inside };
     $("basin_answer").textContent = inside === null
@@ -172,8 +224,41 @@ function bindBasinClicks() {
   }, true);
 }
 
+/** Queue Fig. 9's basin for the OP3 mass and pose shown, at the CoM X samples of the stored ones. */
+async function solveBasin() {
+  const o = lastData?.op3;
+  const s = readState();
+  if (!o) return;
+  const ref = await getJSON("/api/op3/basin", { mass: 0, hip_height: LIFT_HIP, step_length: 0, description: "paper" });
+  const xs = [...new Set([...ref.forward, ...ref.backward].map((p) => round(p.com_x, 6)))].sort((a, b) => a - b);
+  $("basin_solve").hidden = true;
+  await queueBasin(o.mass, s.hip_height, o.basinStep, xs);
+  update();
+}
+
+/** A point of a queued basin landed: drop the cached basins and redraw Fig. 9 with it. */
+async function basinLanded() {
+  for (const url of [...cache.keys()]) if (url.startsWith("/api/op3/basin")) cache.delete(url);
+  data.version += 1;
+  await update();
+}
+
+/** Pin the current condition (its motion in the second 3D view), or unpin. */
+function togglePin() {
+  setPin(pin.state ? null : readState());
+  showSections(readState());
+  const shown = VIEWS.main.selected;
+  if (pin.state && shown) selectMotion(shown.model, shown.condition, "pinned");
+  return update(true);
+}
+
 function bindInputs() {
   for (const k of [...PARAMS, ...TOGGLES]) $(k).addEventListener("input", () => update());
+  // The mass slider drives the OP3 panels again once it moves.
+  $("mass").addEventListener("input", () => setInputs({ op3_mass: "" }));
+  $("op3_follow").addEventListener("click", () => { setInputs({ op3_mass: "" }); update(); });
+  $("compare").addEventListener("click", togglePin);
+  $("basin_solve").addEventListener("click", solveBasin);
   for (const k of ["torque_scale", "bos_scale", "direction"]) {
     $(k).addEventListener("change", () => { queueIfMissing(); update().then(selectReduced); });
   }
@@ -202,7 +287,10 @@ async function start() {
   applyUrl(); // the ranges are known now, so values from a link are no longer clamped to the defaults
   bindBasinClicks();
   watchPanels(() => update());
-  await update(true);
+  bindLesson(update);
+  const step = stepFromHash();
+  if (step !== null) await goTo(step, update);
+  else await update(true);
   viewerMayLoad = true;
   showSections(readState());
   queueIfMissing();
@@ -211,8 +299,9 @@ async function start() {
   document.dispatchEvent(new CustomEvent("bsb:ready"));
 }
 
-onJobs({ progress: () => describe(readState(), lastData ?? { state: readState() }), stored: refreshStored, error: reportError });
+onJobs({ progress: () => describe(readState(), lastData ?? { state: readState() }), stored: refreshStored, basin: basinLanded,
+  error: reportError });
 // Module bindings are not globals: these are what tests, benchmarks and the console reach.
-window.bsb = { update, shownData, toCsv, insideBasin, readState };
+window.bsb = { update, shownData, toCsv, insideBasin, readState, fileName, lesson, selectMotion };
 window.VIEW_KEY = VIEW_KEY;
 document.addEventListener("DOMContentLoaded", start);

@@ -1,6 +1,6 @@
 /* The lifting tasks' panels: Figs. 10, 11 and 13. */
-import { axis, BASE_LAYOUT, COLORS, emptyFigure, layout, rampOf, vline } from "./figures.js";
-import { basinOf, basinOverlays, comStateLayout, LEGEND_BOTTOM_LEFT } from "./panels-op3.js";
+import { axis, BASE_LAYOUT, COLORS, emptyFigure, layout, SERIES, vline } from "./figures.js";
+import { basinOf, basinOverlays, comStateLayout } from "./panels-op3.js";
 
 /** CoM (x, xdot) of a lifting trajectory; `which` picks the total ("com") or the robot-only CoM. */
 function comState(result, which = "com") {
@@ -41,7 +41,7 @@ export function fig10(d) {
   traces.push(...trajectoryTraces(L.hold, "with the BSB constraint", "com", { color: "#111", width: 2.4 }));
   traces.push(...trajectoryTraces(L.holdCop, "with a CoP-margin constraint", "com", { color: COLORS.copMargin, width: 2, dash: "dash" }));
   if (L.basin6 && L.z) traces.push(...basinOverlays(d.state, L.basin6, 0, L.z));
-  return { data: traces, layout: comStateLayout(title, LEGEND_BOTTOM_LEFT) };
+  return { data: traces, layout: comStateLayout(title) };
 }
 
 export function fig13(d) {
@@ -55,7 +55,7 @@ export function fig13(d) {
   if (L.release.trajectory?.robot_com) {
     traces.push(...trajectoryTraces(L.release, "robot CoM (without the object)", "robot_com", { color: "#6e7781", width: 1.4 }));
   }
-  return { data: traces, layout: comStateLayout(title, LEGEND_BOTTOM_LEFT) };
+  return { data: traces, layout: comStateLayout(title) };
 }
 
 export function fig11(d) {
@@ -66,9 +66,16 @@ export function fig11(d) {
   if (!tr) return emptyFigure(title, "the stored lift-and-hold has no trajectory");
   // The base translations are metres, not joint angles: Fig. 11 shows the rotations.
   const shown = tr.joint_names.map((n, j) => [n, j]).filter(([n]) => n !== "base_x" && n !== "base_z");
-  const color = rampOf(shown.map((_, i) => i));
-  const traces = shown.map(([n, j], i) => ({ type: "scatter", mode: "lines", name: n, x: tr.t, y: tr.q.map((r) => r[j]),
-    line: { color: color(i), width: 1.8 }, hovertemplate: `${n}<br>t %{x:.2f} s<br>q %{y:.3f} rad<extra></extra>` }));
+  // A left joint and its right twin share a colour, the right one dashed: in a symmetric lift they
+  // lie on top of each other, and the dash shows that both are there.
+  const joints = [...new Set(shown.map(([n]) => n.replace(/^[lr]_/, "")))];
+  const traces = shown.map(([n, j]) => {
+    const right = n.startsWith("r_");
+    const base = n.replace(/^[lr]_/, "");
+    return { type: "scatter", mode: "lines", name: n, x: tr.t, y: tr.q.map((r) => r[j]), legendgroup: base,
+      line: { color: SERIES[joints.indexOf(base) % SERIES.length], width: right ? 2.6 : 1.6, dash: right ? "dash" : "solid" },
+      hovertemplate: `${n}<br>t %{x:.2f} s<br>q %{y:.3f} rad<extra></extra>` };
+  });
   const t1 = phaseEnd(L.hold);
   return { data: traces, layout: layout(title, {
     xaxis: axis("time t (s)"), yaxis: axis("joint angle q (rad)"),

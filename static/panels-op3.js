@@ -1,6 +1,6 @@
 /* The OP3 humanoid's panels, Figs. 6 to 9, and the basins and pendulum criteria the lifting panels reuse. */
 import { FOOT_LENGTH, G } from "./catalogue.js";
-import { axis, BASE_LAYOUT, bsbAxisTitle, bsbVsMass, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, massLine, RAMP_SCALE, rampOf } from "./figures.js";
+import { axis, BASE_LAYOUT, bsbAxisTitle, bsbVsMass, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, LEGEND_BELOW_WIDE, massLine, RAMP_SCALE, rampOf, SERIES } from "./figures.js";
 import { fmt, interp } from "./util.js";
 
 const slLabel = (sl) => (sl > 0 ? `sl = ${fmt(sl / FOOT_LENGTH, 1)} fl (BoS ${fmt(1 + sl / FOOT_LENGTH, 1)} fl)` : "sl = 0 (BoS = fl)");
@@ -67,16 +67,19 @@ function op3HeightFigure(d, title, yTitle, value, withOverlays) {
   // Marks: the selected mass's curve in each subplot.
   const selected = o.masses.indexOf(o.mass);
   if (selected >= 0) o.stepLengths.forEach((_, k) => traces.push(curveTrace(k, selected, true)));
-  const extra = { grid: { rows: 1, columns: n, pattern: "independent" }, annotations: [] };
+  // Side by side on a wide screen; stacked on a phone, where two y axis titles would collide.
+  const narrow = s.narrow;
+  const extra = { grid: narrow ? { rows: n, columns: 1, pattern: "independent", ygap: 0.3 } : { rows: 1, columns: n, pattern: "independent" },
+    annotations: [] };
   o.stepLengths.forEach((sl, k) => {
     const suffix = k ? String(k + 1) : "";
-    extra[`xaxis${suffix}`] = axis("CoM Y position (m)");
-    extra[`yaxis${suffix}`] = axis(k ? "" : yTitle);
+    extra[`xaxis${suffix}`] = axis(narrow && k < n - 1 ? "" : "CoM Y position (m)");
+    extra[`yaxis${suffix}`] = axis(k && !narrow ? "" : yTitle);
     extra.annotations.push({ text: slLabel(sl), showarrow: false, xref: `x${suffix} domain`, yref: `y${suffix} domain`,
       x: 0.02, y: 1.0, xanchor: "left", yanchor: "bottom", font: { size: 11, color: "#57606a" } });
   });
-  return { data: traces, marks: selected >= 0 ? n : 0, layout: layout(title, { ...extra, legend: { ...BASE_LAYOUT.legend, x: 0.5, xanchor: "right", y: 0.99 },
-    margin: { ...BASE_LAYOUT.margin, r: 100 } }) };
+  return { data: traces, marks: selected >= 0 ? n : 0, layout: layout(title, { ...extra, legend: { ...LEGEND_BELOW, y: narrow ? -0.12 : -0.22 },
+    margin: { ...BASE_LAYOUT.margin, r: 100, b: 96 } }) };
 }
 
 export const fig6 = (d) => op3HeightFigure(d, "Fig. 6 · OP3 BSB vs CoM height for each object mass",
@@ -114,7 +117,7 @@ export function criticalCaption(d) {
 /** A trace of critical-mass markers with their 0.5 % bars. */
 function criticalTrace(name, marks, symbol) {
   return { type: "scatter", mode: "markers", name, x: marks.map((m) => m.x), y: marks.map((m) => m.y),
-    text: marks.map((m) => m.text), marker: { symbol, size: 11, color: "#111", line: { width: 2 } },
+    text: marks.map((m) => m.text), marker: { symbol, size: 11, color: "#111", line: { width: 2 } }, cliponaxis: false,
     error_x: { type: "data", symmetric: false, array: marks.map((m) => m.plus), arrayminus: marks.map((m) => m.minus),
       color: "#111", thickness: 1.6, width: 5 },
     hovertemplate: `${name} %{x:.2f} kg<br>%{text}<extra></extra>` };
@@ -129,7 +132,6 @@ export function fig7(d) {
   const title = `Fig. 7 · OP3 BSB vs object mass at CoM Y = ${fmt(s.com_y, 3)} m`;
   if (!o.stepLengths.length) return emptyFigure(title, "no OP3 results stored");
   const traces = [];
-  const palette = ["#1f77b4", "#d62728", "#2ca02c"];
   const sweepMarks = [];
   const fitMarks = [];
   o.stepLengths.forEach((sl, k) => {
@@ -137,9 +139,11 @@ export function fig7(d) {
     const hip = c.condition.hip_height;
     const pts = c.points.filter((p) => p.success !== false && p.velocity !== null);
     const short = sl > 0 ? `sl ${fmt(sl / FOOT_LENGTH, 1)} fl` : "sl 0";
+    // A click on the stored sweep plays that mass's motion at the sweep's hip height.
     traces.push({ type: "scatter", mode: "lines+markers", name: `${short}, hip ${fmt(hip, 3)} m`,
-      x: pts.map((p) => p.mass), y: pts.map((p) => p.velocity), line: { color: palette[k % 3], width: 2.2 }, marker: { size: 4 },
-      hovertemplate: "m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s<extra>%{fullData.name}</extra>" });
+      x: pts.map((p) => p.mass), y: pts.map((p) => p.velocity), customdata: pts.map((p) => [p.mass, hip, sl]),
+      line: { color: SERIES[k], width: 2.2 }, marker: { size: 5 },
+      hovertemplate: "m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s<br>click: its motion<extra>%{fullData.name}</extra>" });
     if (c.critical_mass !== undefined && c.critical_mass !== null) {
       sweepMarks.push(criticalMark(c, `${slLabel(sl)}, hip ${fmt(hip, 4)} m`));
     }
@@ -147,7 +151,7 @@ export function fig7(d) {
     const fitted = (fit?.mass_curve ?? []).filter((p) => p.velocity !== null);
     if (fitted.length) {
       traces.push({ type: "scatter", mode: "lines", name: `${short}, fit over hips`,
-        x: fitted.map((p) => p.mass), y: fitted.map((p) => p.velocity), line: { color: palette[k % 3], width: 1.6, dash: "dash" },
+        x: fitted.map((p) => p.mass), y: fitted.map((p) => p.velocity), line: { color: SERIES[k], width: 1.6, dash: "dash" },
         hovertemplate: "m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s (fit)<extra>%{fullData.name}</extra>" });
       if (fit.critical_mass !== null) fitMarks.push(criticalMark(fit, `${slLabel(sl)}, fit at CoM Y ${fmt(fit.com_y, 3)} m`));
     }
@@ -155,7 +159,7 @@ export function fig7(d) {
   traces.push(criticalTrace("critical mass", sweepMarks, "circle-open"));
   if (fitMarks.length) traces.push(criticalTrace("critical mass (fit)", fitMarks, "diamond-open"));
   traces.push(massLine(o.mass, extent(traces.flatMap((t) => t.y))));
-  return bsbVsMass(title, traces, s.direction, { legend: { ...LEGEND_BELOW, entrywidth: 0.5 } });
+  return bsbVsMass(title, traces, s.direction, { legend: LEGEND_BELOW_WIDE, margin: { ...BASE_LAYOUT.margin, b: 96 } });
 }
 
 /** A basin as one closed polygon (forward boundary out, backward boundary back) and its samples. */
@@ -183,22 +187,26 @@ export function basinOverlays(s, b, sl, z) {
   })));
 }
 
-/** The layout of a chart in the CoM X - X velocity plane (Figs. 9, 10, 13). */
-export const comStateLayout = (title, legend = { x: 0.99, xanchor: "right", y: 0.99 }) => layout(title, {
-  xaxis: axis("CoM X position (m)"), yaxis: axis("CoM X velocity (m/s)"), legend: { ...BASE_LAYOUT.legend, ...legend },
+/** The layout of a chart in the CoM X - X velocity plane (Figs. 9, 10, 13), its legend under the axes. */
+export const comStateLayout = (title) => layout(title, {
+  xaxis: axis("CoM X position (m)"), yaxis: axis("CoM X velocity (m/s)"), legend: LEGEND_BELOW_WIDE,
+  margin: { ...BASE_LAYOUT.margin, b: 104 },
 });
-export const LEGEND_BOTTOM_LEFT = { x: 0.01, xanchor: "left", y: 0.01, yanchor: "bottom" };
 
-/** A basin as one closed polygon: the unloaded one blue, a loaded one orange; `filled` false draws
- * its boundary only. */
+/** A basin as one closed polygon: the unloaded one filled blue, a loaded one hatched orange, so where
+ * they overlap both still read; `filled` false draws its boundary only. */
 export function basinOf(b, mass, filled = true) {
-  const [fill, line] = mass > 0 ? ["rgba(253,174,107,0.30)", "#e6550d"] : ["rgba(158,202,225,0.35)", "#3182bd"];
+  const loaded = mass > 0;
+  const line = loaded ? "#d55e00" : "#0072b2";
   const sh = basinShape(b);
-  const name = `BSB (${fmt(mass, 1)} kg)`;
+  const name = `BSB (${fmt(mass, 2).replace(/0$/, "")} kg)`;
+  const area = !filled ? { fillcolor: "rgba(0,0,0,0)" } : loaded
+    ? { fillcolor: "rgba(0,0,0,0)", fillpattern: { shape: "/", fgcolor: "rgba(213,94,0,0.55)", size: 9, solidity: 0.12 } }
+    : { fillcolor: "rgba(86,180,233,0.28)" };
   return [{
-    type: "scatter", mode: "lines", name, fill: "toself", fillcolor: filled ? fill : "rgba(0,0,0,0)",
+    type: "scatter", mode: "lines", name, fill: "toself", ...area,
     x: [...sh.fx, ...sh.bx.slice().reverse(), sh.fx[0]], y: [...sh.fy, ...sh.by.slice().reverse(), sh.fy[0]],
-    line: { color: line, width: 1.6, dash: filled ? "solid" : "dot" },
+    line: { color: line, width: 2, dash: filled ? "solid" : "dot" },
     hovertemplate: `${name}<br>CoM X %{x:.3f} m<br>CoM X vel. %{y:.3f} m/s<extra></extra>`,
   }];
 }
@@ -214,20 +222,34 @@ export function insideBasin(b, x, v) {
 
 export const clicked = { basin: null };
 
-/** Fig. 9: the BSB in the CoM X / X-velocity plane for 0 kg and the selected mass. */
+/** Whether a basin has enough solved samples on both sides to be drawn as a region. */
+export const basinSampled = (b) => Boolean(b) && ["forward", "backward"]
+  .every((k) => (b[k] ?? []).filter((p) => p.velocity !== null && p.velocity !== undefined).length >= 3);
+
+/** Fig. 9: the BSB in the CoM X / X-velocity plane for 0 kg and the selected mass. A basin that is not
+ * solved at this pose is said so (and its solve offered under the chart), never drawn empty. */
 export function fig9(d) {
   const s = d.state;
   const o = d.op3;
   const title = `Fig. 9 · OP3 basin at hip height ${fmt(s.hip_height, 3)} m, ${slLabel(o.basinStep ?? 0)}`;
   if (!o.basins) return emptyFigure(title, "no OP3 results stored");
   const [b0, b] = o.basins;
-  const traces = basinOf(b0, 0);
-  if (o.mass > 0) traces.push(...basinOf(b, o.mass));
-  if (o.basinZ) traces.push(...basinOverlays(s, b, o.basinStep, o.basinZ));
+  const traces = basinSampled(b0) ? basinOf(b0, 0) : [];
+  const loaded = o.mass > 0 && basinSampled(b) ? basinOf(b, o.mass) : [];
+  traces.push(...loaded);
+  if (o.basinZ && basinSampled(b)) traces.push(...basinOverlays(s, b, o.basinStep, o.basinZ));
   if (clicked.basin) {
     traces.push({ type: "scatter", mode: "markers", name: "tested state", x: [clicked.basin.x], y: [clicked.basin.v],
       marker: { symbol: "x", size: 12, color: clicked.basin.inside ? "#2da44e" : "#cf222e", line: { width: 2 } },
       hovertemplate: "tested %{x:.3f} m, %{y:.3f} m/s<extra></extra>" });
   }
-  return { data: traces, layout: comStateLayout(title) };
+  const missing = [[0, b0], [o.mass, b]].filter(([m, x], i) => (i === 0 || m > 0) && !basinSampled(x)).map(([m]) => `${fmt(m, 1)} kg`);
+  const job = o.basinJob;
+  const layoutOut = comStateLayout(title);
+  if (missing.length) {
+    const progress = job ? `: solving, ${job.done} of ${job.total} points` : ": press “Solve this basin” below";
+    layoutOut.annotations = [{ text: `BSB (${missing.join(", ")}) not solved at this pose${progress}`, xref: "paper", yref: "paper",
+      x: 0.5, y: 0.5, showarrow: false, font: { size: 12, color: "#57606a" }, bgcolor: "#fff" }];
+  }
+  return { data: traces, pinned: loaded, layout: layoutOut };
 }

@@ -1,7 +1,7 @@
 /* The reduced-order mechanism's panels: Figs. 4 and 5, the limiting-constraint bands, the selected motion. */
 import { BOS_REF, QDOT_MAX, TAU_REF } from "./catalogue.js";
 import { pointAt } from "./data.js";
-import { ACTIVE_LABEL, axis, BASE_LAYOUT, bsbVsMass, classify, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, massAxis, massLine, rampOf, scaleLabel } from "./figures.js";
+import { ACTIVE_LABEL, axis, BASE_LAYOUT, bsbVsMass, classify, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, massAxis, massLine, rampOf, scaleLabel, SERIES } from "./figures.js";
 import { fmt, interp, sameValue } from "./util.js";
 
 /** Fig. 4: BSB vs object mass for a family of conditions, with critical/transition markers. */
@@ -36,8 +36,13 @@ export function fig4(d, family) {
     if (sm.critical_mass !== null && sm.critical_mass !== undefined) {
       crit.x.push(sm.critical_mass); crit.y.push(sm.peak_velocity ?? at(sm.critical_mass)); crit.text.push(scaleLabel(m));
     }
-    if (sm.transition_mass !== null && sm.transition_mass !== undefined) {
-      trans.x.push(sm.transition_mass); trans.y.push(at(sm.transition_mass)); trans.text.push(scaleLabel(m));
+    // A transition mass is drawn where the torque limit does take over above it: where another limit
+    // (the joint speed limit, say) binds instead, there is no CoP-to-torque transition to mark.
+    const tm = sm.transition_mass;
+    if (tm !== null && tm !== undefined && pts.some((p) => p.mass >= tm - 1e-9 && ["torque", "both"].includes(classify(p)))) {
+      const together = sm.critical_mass != null && Math.abs(sm.critical_mass - tm) < 0.02;
+      trans.x.push(tm); trans.y.push(at(tm));
+      trans.text.push(`${scaleLabel(m)}${together ? "<br>(coincides with the critical mass)" : ""}`);
     }
     if (!isSel) continue;
     // Marks: the selected condition's curve drawn over the family with its samples, and its eq. 10 mass.
@@ -48,30 +53,38 @@ export function fig4(d, family) {
         name: "m<sub>trans</sub>, eq. 10", showlegend: true, line: { color: c, dash: "dash", width: 1.2 } });
     }
   }
+  // Concentric glyphs, the square outside the circle, so both read where the two masses coincide.
   traces.push({
-    type: "scatter", mode: "markers", name: "critical", x: crit.x, y: crit.y, text: crit.text,
-    marker: { symbol: "circle-open", size: 11, color: "#111", line: { width: 2 } },
-    hovertemplate: "critical mass %{x:.3f} kg<br>peak BSB %{y:.3f} m/s<br>%{text}<extra></extra>",
-  }, {
-    type: "scatter", mode: "markers", name: "transition", x: trans.x, y: trans.y, text: trans.text,
-    marker: { symbol: "square-open", size: 10, color: "#111", line: { width: 2 } },
+    type: "scatter", mode: "markers", name: "transition", x: trans.x, y: trans.y, text: trans.text, cliponaxis: false,
+    marker: { symbol: "square-open", size: 17, color: "#111", line: { width: 1.8 } },
     hovertemplate: "transition mass %{x:.3f} kg<br>%{text}<extra></extra>",
+  }, {
+    type: "scatter", mode: "markers", name: "critical", x: crit.x, y: crit.y, text: crit.text, cliponaxis: false,
+    marker: { symbol: "circle-open", size: 9, color: "#111", line: { width: 2 } },
+    hovertemplate: "critical mass %{x:.3f} kg<br>peak BSB %{y:.3f} m/s<br>%{text}<extra></extra>",
   });
-  traces.push(...marks, selectedPoint(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass)?.velocity));
-  return { ...bsbVsMass(title, traces, s.direction, { legend: LEGEND_BELOW, margin: { ...BASE_LAYOUT.margin, b: 110 } }),
-    marks: marks.length + 1 };
+  const pending = !d.selectedStored;
+  traces.push(...marks, selectedPoint(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass), pending));
+  const extra = { legend: LEGEND_BELOW, margin: { ...BASE_LAYOUT.margin, b: 110 } };
+  // A condition still being solved is said so on the chart, not drawn as a BSB of zero.
+  if (pending) {
+    extra.annotations = [{ text: "selected condition: being solved…", xref: "paper", yref: "paper", x: 0.99, y: 0.02,
+      xanchor: "right", yanchor: "bottom", showarrow: false, font: { size: 12, color: "#57606a" }, bgcolor: "#fff" }];
+  }
+  return { ...bsbVsMass(title, traces, s.direction, extra), marks: marks.length + 1 };
 }
 
-/** The selected point, a mark: a diamond on its curve, or a cross on the axis where it is infeasible
- * or not stored. */
-function selectedPoint(mass, velocity) {
-  const ok = velocity !== null && velocity !== undefined;
+/** The selected point, a mark: an open diamond on its curve (a critical circle under it stays seen),
+ * a cross on the axis where the stored sweep found no feasible motion, nothing while it is pending. */
+function selectedPoint(mass, point, pending) {
+  const v = point?.velocity;
+  const ok = v !== null && v !== undefined;
   return {
-    type: "scatter", mode: "markers", name: "selected", x: [mass], y: [ok ? velocity : 0],
-    marker: ok ? { symbol: "diamond", size: 15, color: COLORS.selected, line: { color: "#fff", width: 1.5 } }
+    type: "scatter", mode: "markers", name: "selected", x: [pending ? null : mass], y: [pending ? null : ok ? v : 0], cliponaxis: false,
+    marker: ok ? { symbol: "diamond-open", size: 17, color: COLORS.selected, line: { color: COLORS.selected, width: 3 } }
       : { symbol: "x-thin-open", size: 12, color: COLORS.selected, line: { color: COLORS.selected, width: 2.5 } },
     hovertemplate: ok ? "selected: m<sub>object</sub> %{x:.2f} kg<br>BSB %{y:.3f} m/s<extra></extra>"
-      : "selected: m<sub>object</sub> %{x:.2f} kg<br>no feasible motion stored<extra></extra>",
+      : "selected: m<sub>object</sub> %{x:.2f} kg<br>infeasible: no motion stops the robot<extra></extra>",
   };
 }
 
@@ -121,7 +134,7 @@ export function fig5(d) {
     marks: marks.length + 2,
     layout: layout(title, {
       grid: { rows: 2, columns: 1, roworder: "top to bottom" },
-      xaxis: axis("object mass m<sub>object</sub> (kg)", { anchor: "y2", rangemode: "tozero" }),
+      xaxis: { ...massAxis(), anchor: "y2" },
       yaxis: axis("dH<sub>c</sub>/dt(0) (N·m)", { domain: [0.54, 1] }),
       yaxis2: axis("dL<sub>x</sub>/dt(0) (N)", { domain: [0, 0.44] }),
       legend: LEGEND_BELOW,
@@ -193,21 +206,22 @@ export function motion(d) {
   const tauUb = TAU_REF * s.torque_scale;
   const halfBos = 0.5 * BOS_REF * s.bos_scale;
   const names = tr.tau_names ?? tr.joint_names;
+  // A joint's torque (solid) and speed (dotted) share its colour; the CoP is black; the bounds are grey.
   const traces = names.map((n, j) => ({
     type: "scatter", mode: "lines", name: `τ<sub>${j + 1}</sub> / τ<sub>UB</sub>`, x: tr.t, y: tr.tau.map((row) => row[j] / tauUb),
-    hovertemplate: `t %{x:.3f} s<br>τ ${n} %{y:.2f} of the limit<extra></extra>`,
+    line: { color: SERIES[j], width: 2 }, hovertemplate: `t %{x:.3f} s<br>τ ${n} %{y:.2f} of the limit<extra></extra>`,
   }));
   for (const c of tr.contacts ?? []) {
     const cop = c.cop.map((v) => (Array.isArray(v) ? v[0] : v));
     traces.push({ type: "scatter", mode: "lines", name: "CoP / (BoS/2)", x: tr.t, y: cop.map((v) => v / halfBos),
-      line: { dash: "dash" }, hovertemplate: "t %{x:.3f} s<br>CoP at %{y:.2f} of the half BoS<extra></extra>" });
+      line: { dash: "dash", color: "#000", width: 1.8 }, hovertemplate: "t %{x:.3f} s<br>CoP at %{y:.2f} of the half BoS<extra></extra>" });
   }
   if (tr.qdot) {
     names.forEach((n, j) => traces.push({ type: "scatter", mode: "lines", name: `q̇<sub>${j + 1}</sub> / q̇<sub>max</sub>`,
-      x: tr.t, y: tr.qdot.map((row) => row[j] / QDOT_MAX), line: { dash: "dot", width: 1.2 },
+      x: tr.t, y: tr.qdot.map((row) => row[j] / QDOT_MAX), line: { dash: "dot", width: 1.6, color: SERIES[j] },
       hovertemplate: `t %{x:.3f} s<br>speed ${n} %{y:.2f} of the limit<extra></extra>` }));
   }
-  const limit = (y) => ({ type: "line", xref: "paper", x0: 0, x1: 1, y0: y, y1: y, line: { color: "#b31d28", width: 1, dash: "dot" } });
+  const limit = (y) => ({ type: "line", xref: "paper", x0: 0, x1: 1, y0: y, y1: y, line: { color: COLORS.limit, width: 1.5 } });
   // Every trace is a mark: the next mass's motion, on the same time span, moves the lines only.
   return {
     data: traces,

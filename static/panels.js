@@ -19,7 +19,7 @@ export const PANELS = [
   { id: "fig6", section: "show_op3", fig: fig6, inputs: (d) => [op3Mass(d), ...keys("direction", ...OVERLAYS)(d)] },
   { id: "fig7", section: "show_op3", fig: fig7, inputs: (d) => [op3Mass(d), ...keys("direction", "com_y")(d)] },
   { id: "fig9", section: "show_op3", fig: fig9,
-    inputs: (d) => [op3Mass(d), clicked.basin, ...keys("hip_height", "step_length", "direction", ...OVERLAYS)(d)] },
+    inputs: (d) => [op3Mass(d), clicked.basin, d.op3?.basinJob?.done, ...keys("hip_height", "step_length", "direction", ...OVERLAYS)(d)] },
   { id: "fig8", section: "show_op3", fig: fig8, inputs: (d) => [op3Mass(d), ...keys("direction")(d)] },
   { id: "fig10", section: "show_lifting", fig: fig10, inputs: keys(...OVERLAYS) },
   { id: "fig13", section: "show_lifting", fig: fig13, inputs: () => [] },

@@ -4,8 +4,7 @@ import { data } from "./data.js";
 import { PANELS } from "./panels.js";
 import { $ } from "./util.js";
 
-const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d"],
-  toImageButtonOptions: { format: "png", scale: 2 } };
+const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d"] };
 const drawnWith = new Map(); // panel id -> {inputs, base, marks} signatures it was drawn from
 
 // An animation of no duration that redraws only the traces it is given: no axes, legend or margins.
@@ -55,14 +54,16 @@ export function watchPanels(onBehind) {
   for (const panel of PANELS) sight.observe($(panel.id));
 }
 
-/** Draw the panels from `d`: those near the viewport, or with `everything` all of them. `clicks` are
- * the plotly_click handlers by panel id. */
-export async function render(d, everything, clicks) {
+/** Draw the panels from `d`: those near the viewport, or with `everything` all of them. `hooks`:
+ * `bind(id, gd)` once a plot is first drawn (its event handlers); `decorate(id, fig, d)` the figure
+ * as drawn (the pinned condition, lesson notes, the theme) and `key(id, d)` what that depends on;
+ * `config(id, d)` the plot's plotly config. */
+export async function render(d, everything, hooks) {
   const s = d.state;
   const draws = [];
   for (const panel of PANELS) {
     if (!s[panel.section] || $(panel.id).closest("[hidden]")) continue;
-    const inputs = JSON.stringify([data.version, panel.inputs(d)]);
+    const inputs = JSON.stringify([data.version, panel.inputs(d), hooks.key(panel.id, d)]);
     const prev = drawnWith.get(panel.id);
     if (prev?.inputs === inputs) {
       stale.delete(panel.id);
@@ -73,7 +74,7 @@ export async function render(d, everything, clicks) {
       continue;
     }
     stale.delete(panel.id);
-    const fig = panel.fig(d);
+    const fig = hooks.decorate(panel.id, panel.fig(d), d);
     const first = fig.data.length - (fig.marks ?? 0);
     const { title, ...rest } = fig.layout;
     const sig = { inputs, base: JSON.stringify([fig.data.length, fig.data.slice(0, first), rest]),
@@ -85,9 +86,9 @@ export async function render(d, everything, clicks) {
       if (prev.marks !== sig.marks) draws.push(moveMarks(panel.id, fig));
       continue;
     }
-    draws.push(Plotly.react(panel.id, fig.data, fig.layout, PLOT_CONFIG).then((gd) => {
+    draws.push(Plotly.react(panel.id, fig.data, fig.layout, { ...PLOT_CONFIG, ...hooks.config(panel.id, d) }).then((gd) => {
       // Plotly adds its event API to a div on the first draw, so handlers are bound then.
-      if (!prev && clicks[panel.id]) gd.on("plotly_click", clicks[panel.id]);
+      if (!prev) hooks.bind(panel.id, gd);
     }));
   }
   await Promise.all(draws);

@@ -1,21 +1,38 @@
-/* The 3D view: this page's own viser frame, and the motion selected in it. */
+/* The 3D view: this page's own viser frames (the current motion, and the pinned one while comparing),
+ * and the motion selected in each. */
 import { getJSON, postJSON, TOKEN } from "./api.js";
 import { $, fmt } from "./util.js";
 
 export let viewerInfo = null;
 
-export async function selectMotion(model, condition) {
+/* This page's own 3D views: a frame connects to the viewer under a random key, and the page's
+ * selections name that key, so other pages' selections and players never move this one. */
+const randomKey = () => Array.from(crypto.getRandomValues(new Uint8Array(18)),
+  (b) => "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_"[b % 64]).join("");
+export const VIEW_KEY = randomKey();
+export const PIN_VIEW_KEY = randomKey();
+// Each view: its key, its frame and caption, and the last motion selected in it ({model, condition}).
+export const VIEWS = {
+  main: { key: VIEW_KEY, frame: "viewer_frame", caption: "viewer_selected", selected: null },
+  pinned: { key: PIN_VIEW_KEY, frame: "viewer_frame_pin", caption: "viewer_selected_pin", selected: null },
+};
+
+const CAPTIONS = {
+  reduced: (c) => `reduced, τ ${fmt(c.torque_scale)}, BoS ${fmt(c.bos_scale)}, ${fmt(c.mass)} kg, ${c.direction}`,
+  op3: (c) => `OP3, ${fmt(c.mass)} kg, hip ${fmt(c.hip_height, 4)} m, sl ${fmt(c.step_length, 4)} m, ${c.direction}`,
+  lifting: (c) => `OP3 lift-and-${c.task} with the ${c.constraint} constraint, ${fmt(c.mass)} kg`,
+};
+
+/** Show a stored motion in view `which` ("main" or "pinned"); the caption names what it shows. */
+export async function selectMotion(model, condition, which = "main") {
+  const view = VIEWS[which];
   if (!viewerInfo) return;
+  view.selected = { model, condition };
   try {
-    const r = await postJSON(`/api/viewer/select?view=${VIEW_KEY}`, { model, condition });
-    const c = r.selected?.condition ?? condition;
-    $("viewer_selected").textContent = {
-      reduced: () => `· reduced, τ ${fmt(c.torque_scale)}, BoS ${fmt(c.bos_scale)}, ${fmt(c.mass)} kg, ${c.direction}`,
-      op3: () => `· OP3, ${fmt(c.mass)} kg, hip ${fmt(c.hip_height, 4)} m, sl ${fmt(c.step_length, 4)} m, ${c.direction}`,
-      lifting: () => `· OP3 lift-and-${c.task} with the ${c.constraint} constraint, ${fmt(c.mass)} kg`,
-    }[model]();
+    const r = await postJSON(`/api/viewer/select?view=${view.key}`, { model, condition });
+    $(view.caption).textContent = `· ${CAPTIONS[model](r.selected?.condition ?? condition)}`;
   } catch (err) {
-    $("viewer_selected").textContent = "· that motion is not stored";
+    $(view.caption).textContent = "· that motion is not stored";
   }
 }
 
@@ -24,15 +41,10 @@ export async function setupViewer() {
   viewerInfo = info?.port ? info : null;
 }
 
-/* This page's own 3D view: its frame connects to the viewer under a random key, and the page's
- * selections name that key, so other pages' selections and players never move this one. */
-export const VIEW_KEY = Array.from(crypto.getRandomValues(new Uint8Array(18)),
-  (b) => "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_"[b % 64]).join("");
-
 /** The viser server runs on its own port of the same host the page came from; its websocket URL
  * carries the view key (and the token, which the viewer wants wherever writes do). */
-export const viewerUrl = () => {
+export const viewerUrl = (key = VIEW_KEY) => {
   const ws = `${location.protocol === "https:" ? "wss" : "ws"}://${location.hostname}:${viewerInfo.port}`
-    + `/view/${VIEW_KEY}${TOKEN ? `?token=${encodeURIComponent(TOKEN)}` : ""}`;
+    + `/view/${key}${TOKEN ? `?token=${encodeURIComponent(TOKEN)}` : ""}`;
   return `${location.protocol}//${location.hostname}:${viewerInfo.port}/?websocket=${encodeURIComponent(ws)}`;
 };

@@ -2,6 +2,7 @@
 copy of the shipped database (or a small one solved here when none is built), with the job queue
 and the viser viewer running. One server and one page serve the whole file to keep it short."""
 
+import csv
 import io
 import os
 import time
@@ -234,3 +235,207 @@ def test_api_docs_list_every_operation_with_no_request_leaving_the_machine(live,
     spec = httpx.get(live.url + "/openapi.json").json()
     assert shown == sum(len(methods) for methods in spec["paths"].values()) > 10
     assert elsewhere == []
+
+
+# --- teaching with the page (issue 17): each test opens its own page where it changes the state ----
+def wait_selected(live, key: str, model: str, timeout: float = 15) -> dict:
+    """The {model, condition} view `key` shows once it shows a `model` motion."""
+    deadline = time.monotonic() + timeout
+    while (live.viewer.selected_for(key) or {}).get("model") != model:
+        assert time.monotonic() < deadline, live.viewer.selected_for(key)
+        time.sleep(0.1)
+    return live.viewer.selected_for(key)
+
+
+def point_on_screen(page, panel: str, name: str, i: int) -> tuple[float, float]:
+    """Where point i of trace `name` of a plot lies on the screen (the plot scrolled into view)."""
+    page.locator(f"#{panel}").scroll_into_view_if_needed()
+    return tuple(page.evaluate("""([id, name, i]) => {
+        const gd = document.getElementById(id);
+        const k = gd.data.findIndex((t) => t.name === name);
+        const t = gd._fullData[k];
+        const xa = gd._fullLayout[(t.xaxis === 'x' ? 'xaxis' : 'xaxis' + t.xaxis.slice(1))];
+        const ya = gd._fullLayout[(t.yaxis === 'y' ? 'yaxis' : 'yaxis' + t.yaxis.slice(1))];
+        const box = gd.querySelector('.nsewdrag').getBoundingClientRect();
+        const plot = gd.getBoundingClientRect();
+        return [plot.left + xa._offset + xa.d2p(t.x[i]), plot.top + ya._offset + ya.d2p(t.y[i])];
+    }""", [panel, name, i]))
+
+
+def test_lesson_steps_by_link_buttons_and_keys(live, browser):
+    page, errors = livepage.open_page(browser, live.url + "/#lesson=3")
+    try:
+        page.wait_for_function("document.getElementById('lesson').dataset.drawn === '3'")
+        assert page.text_content("#lesson_count") == "Step 3 of 6"
+        # Torque-limited step: the sliders are set, the note says which limit and why eq. 10 is missing.
+        assert page.input_value("#torque_scale") == "0.3"
+        text = page.text_content("#lesson_text")
+        assert "torque limit" in text and "Eq. 10 is not drawn" in text
+        notes = page.evaluate("document.getElementById('fig4_torque').layout.annotations.map((a) => a.text)")
+        assert any("motors limit" in n for n in notes)
+        assert page.evaluate("document.getElementById('fig4_torque').closest('.panel')"
+                             ".classList.contains('lesson-focus')")
+        # Keyboard next and back (as a presenter's clicker sends), the buttons, and the link follows.
+        page.locator("#lesson_title").click()
+        page.keyboard.press("PageDown")
+        page.wait_for_function("document.getElementById('lesson').dataset.drawn === '4'")
+        assert page.input_value("#bos_scale") == "2"
+        assert "#lesson=4" in page.url
+        page.keyboard.press("ArrowLeft")
+        page.wait_for_function("document.getElementById('lesson').dataset.drawn === '3'")
+        page.click("#lesson-back")
+        page.wait_for_function("document.getElementById('lesson').dataset.drawn === '2'")
+        # The critical-mass step reads the critical mass from the stored curve, and points at it.
+        critical = page.evaluate("document.getElementById('fig4_torque').layout.annotations"
+                                 ".find((a) => a.text.startsWith('critical')).x")
+        summary = httpx.get(live.url + "/api/bsb/curve", params={"model": "reduced", "torque_scale": 1, "bos_scale": 1,
+                                                                 "direction": "forward"}).json()["summary"]
+        assert critical == pytest.approx(summary["critical_mass"])
+        assert float(page.input_value("#mass")) == pytest.approx(round(summary["critical_mass"] / 0.05) * 0.05)
+        page.click("#lesson-next")
+        page.click("#lesson-next")
+        page.click("#lesson-next")
+        page.wait_for_function("document.getElementById('lesson').dataset.drawn === '5'")
+        page.keyboard.press("Escape")
+        page.wait_for_function("document.getElementById('lesson').hidden")
+        assert "lesson=" not in page.url
+        assert not errors
+    finally:
+        page.close()
+
+
+def test_compare_draws_the_pinned_condition_in_every_panel_and_a_second_3d_view(live, browser):
+    page, errors = livepage.open_page(browser, live.url + "/?mass=0.6")
+    try:
+        page.click("#compare")
+        press(page, "torque_scale", "ArrowLeft", times=10)  # 0.5: a stored condition
+        page.wait_for_function("document.getElementById('torque_scale').value === '0.5'")
+        page.evaluate("bsb.update(true)")
+        pinned = page.evaluate("""(ids) => Object.fromEntries(ids.map((id) => [id,
+            document.getElementById(id).data.filter((t) => (t.name || '').startsWith('pinned')).length]))""",
+                               ["fig4_torque", "fig4_bos", "fig5", "motion", "fig6", "fig8", "fig9"])
+        assert all(n > 0 for n in pinned.values()), pinned
+        # The pinned selected point is the 1.0 tau_ref one, the current one the 0.5 tau_ref one.
+        curve = trace(page, "fig4_torque", "pinned: selected")
+        assert curve["x"] == [pytest.approx(0.6)] and curve["y"][0] != selected_mark(page, "fig4_torque")["y"]
+        assert page.is_visible("#viewer_pin_box")
+        src = page.get_attribute("#viewer_frame_pin", "src")
+        assert "%2Fview%2F" in src and src != page.get_attribute("#viewer_frame", "src")
+        page.click("#compare")  # unpin
+        page.wait_for_function("!document.getElementById('fig4_torque').data"
+                               ".some((t) => (t.name || '').startsWith('pinned'))")
+        assert page.is_hidden("#viewer_pin_box")
+        assert not errors
+    finally:
+        page.close()
+
+
+def test_op3_click_plays_that_pose_without_moving_the_reduced_panels(page, live):
+    mass_before = page.input_value("#mass")
+    marker_before = selected_mark(page, "fig4_torque")
+    # Fig. 7 (the page invites clicking it too): the sl = 0 curve's point at 1.0 kg.
+    name = page.evaluate("document.getElementById('fig7').data[0].name")
+    masses = trace(page, "fig7", name)["x"]
+    i = min(range(len(masses)), key=lambda k: abs(masses[k] - 1.0))
+    x, y = point_on_screen(page, "fig7", name, i)
+    page.mouse.move(x, y)
+    # Hovering highlights the curve a click would pick.
+    page.wait_for_function("(n) => document.getElementById('fig7').data.find((t) => t.name === n).line.width > 4",
+                           arg=name)
+    page.mouse.click(x, y)
+    key = page.evaluate("VIEW_KEY")
+    selected = wait_selected(live, key, "op3")
+    assert selected["condition"]["mass"] == pytest.approx(masses[i])
+    page.wait_for_function("!document.getElementById('op3_state').hidden")
+    assert page.input_value("#mass") == mass_before
+    assert selected_mark(page, "fig4_torque") == marker_before
+    page.click("#op3_follow")
+    page.wait_for_function("document.getElementById('op3_state').hidden")
+
+
+def test_markers_read_apart_and_inside_the_axes(page):
+    fig = page.evaluate("""() => { const gd = document.getElementById('fig4_torque');
+        const t = (n) => gd._fullData.find((d) => d.name === n);
+        return {crit: t('critical').marker.size, trans: t('transition').marker.size,
+                sel: t('selected').marker.symbol, x0: gd._fullLayout.xaxis.range[0]}; }""")
+    # Concentric glyphs of clearly different sizes (they coincide at 1 tau_ref), an open selection
+    # diamond, and a mass axis that starts before 0 kg so markers at 0 kg are whole.
+    assert fig["trans"] >= fig["crit"] + 6
+    assert fig["sel"] == "diamond-open"
+    assert fig["x0"] < 0
+    # Left and right joints of Fig. 11 are told apart by their dash.
+    dashes = page.evaluate("""() => Object.fromEntries(document.getElementById('fig11').data
+        .map((t) => [t.name, t.line.dash]))""")
+    assert dashes["l_knee"] == "solid" and dashes["r_knee"] == "dash"
+    # Legends sit under the axes (outside the data), on every chart that has one inside before.
+    for panel in ("fig5", "fig7", "fig9", "fig10", "fig13"):
+        assert page.evaluate("(id) => document.getElementById(id).layout.legend.y", panel) < 0, panel
+
+
+def test_panel_exports_are_named_after_the_condition(page):
+    condition = "reduced_tau{:.2f}_bos{:.2f}_m{:.2f}kg_".format(*(float(page.input_value(f"#{k}"))
+                                                                 for k in ("torque_scale", "bos_scale", "mass")))
+    page.locator("#fig4_torque").hover()
+    for fmt in ("svg", "png"):
+        with page.expect_download() as got:
+            page.locator(f'#fig4_torque .modebar-btn[data-title="Download this chart as {fmt.upper()}"]').click()
+        name = got.value.suggested_filename
+        assert name.startswith(f"bsb-explorer_fig4_torque_{condition}") and name.endswith(f".{fmt}"), name
+        if fmt == "svg":
+            assert open(got.value.path()).read().lstrip().startswith("<svg")
+    with page.expect_download() as got:
+        page.click("#download_csv")
+    assert got.value.suggested_filename.startswith(f"bsb-explorer_{condition}")
+    text = open(got.value.path()).read()
+    # Band rows: each run of one limit from its start mass to its end mass.
+    rows = list(csv.reader(io.StringIO(text)))
+    band = [r for r in rows if r[0] == "bands" and not r[1].startswith("transition mass")]
+    assert band and all(r[2] == "object mass from (kg)" and r[4] == "object mass to (kg)" and float(r[5]) > float(r[3])
+                        for r in band)
+    assert all(r[4] for r in rows[1:]), "every row names its y"
+    # Figs. 6 and 8: the series of the two step lengths keep apart.
+    fig6 = {r[1] for r in rows if r[0] == "fig6"}
+    assert any("sl = 0 (BoS = fl)" in s for s in fig6) and any("sl = 0.5 fl" in s for s in fig6)
+
+
+def test_fig9_offers_the_basin_of_a_mass_that_is_not_solved(live, browser):
+    page, errors = livepage.open_page(browser, live.url + "/?mass=0.3&show_viewer=0")
+    try:
+        notes = page.evaluate("(document.getElementById('fig9').layout.annotations || []).map((a) => a.text)")
+        assert any("not solved at this pose" in n for n in notes), notes
+        assert page.is_visible("#basin_solve") and "0.3 kg" in page.text_content("#basin_solve")
+        # Nothing is drawn as if it were the 0.3 kg basin.
+        assert not page.evaluate("document.getElementById('fig9').data.some((t) => t.name === 'BSB (0.3 kg)')")
+        assert not errors
+    finally:
+        page.close()
+
+
+def test_phone_layout_projector_theme_and_print(live, browser):
+    phone = browser.new_page(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True)
+    try:
+        phone.goto(live.url + "/?projector=1")
+        phone.wait_for_function("document.body.dataset.ready === '1'", timeout=30_000)
+        assert phone.evaluate("document.documentElement.scrollWidth") <= 390
+        # The title, the results chip and the buttons do not overlap and stay on screen.
+        boxes = phone.evaluate("""() => ['h1', '#db_status', '#lesson_start', '#compare', '#download_csv',
+            '#download_json'].map((s) => document.querySelector(s).getBoundingClientRect())
+            .map((r) => [r.left, r.top, r.right, r.bottom])""")
+        for i, a in enumerate(boxes):
+            assert a[0] >= 0 and a[2] <= 390, a
+            for b in boxes[i + 1:]:
+                assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (a, b)
+        # No plotly toolbar over the titles; stacked OP3 subplots; two-line titles.
+        assert phone.evaluate("[...document.querySelectorAll('.modebar-container')]"
+                              ".every((e) => getComputedStyle(e).display === 'none')")
+        assert phone.evaluate("document.getElementById('fig6').layout.grid.rows") == 2
+        assert "<br>" in phone.evaluate("document.getElementById('fig4_torque').layout.title.text")
+        # The projector theme: large black type on the charts and the page.
+        assert phone.evaluate("document.body.classList.contains('projector')")
+        assert phone.evaluate("document.getElementById('fig4_torque')._fullLayout.font.size") >= 15
+        # Print: the controls and the 3D view are left out.
+        phone.emulate_media(media="print")
+        assert phone.evaluate("getComputedStyle(document.querySelector('.controls')).display") == "none"
+        assert phone.evaluate("getComputedStyle(document.getElementById('viewer_panel')).display") == "none"
+    finally:
+        phone.close()
