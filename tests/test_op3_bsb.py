@@ -6,12 +6,12 @@ imposed at the NLP's constraint samples, where they hold to solver tolerance; be
 may bulge a little (see `op3_bsb.SAMPLES`), and the fine grid checks that margin.
 """
 
-import math
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from bsb_explorer.analysis.recheck import recheck_op3 as inequality_slacks
 from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
@@ -100,26 +100,6 @@ def test_initial_and_final_conditions(solved):
     assert low - SOLVER_TOL <= plane.to_paper(data.com[0])[0] <= high + SOLVER_TOL  # eq. 15
     assert np.max(np.abs(plane.to_paper(data.vcom[0]))) < SOLVER_TOL
     assert np.max(np.abs(plane.to_paper(data.acom[0]))) < SOLVER_TOL
-
-
-def inequality_slacks(condition, traj) -> dict[str, float]:
-    """The worst normalised violation of every limit (negative: inside) along a trajectory."""
-    tau, qd = np.array(traj["tau"]) / op3.TORQUE_LIMIT, np.array(traj["qdot"])[:, 3:] / op3.SPEED_LIMIT
-    q = np.array(traj["q"])
-    weight = (op3_pose.stance_model(condition.description)[0].mass + condition.mass) * op3.GRAVITY
-    out = {"torque": np.abs(tau).max() - 1, "speed": np.abs(qd).max() - 1, "hexagon": np.abs(tau + qd).max() - 1}
-    limits = [(q[:, op3.JOINT_NAMES.index(n)] - lo, hi - q[:, op3.JOINT_NAMES.index(n)])
-              for n, (lo, hi) in op3.JOINT_LIMITS.items()]
-    out["joint_range"] = -min(float(np.min(s)) for pair in limits for s in pair)
-    arm = q[:, op3.JOINT_NAMES.index("base_pitch")] + q[:, op3.JOINT_NAMES.index("r_sho_pitch")] - math.pi / 2
-    out["arm_orientation"] = max(np.max(-math.pi / 4 - arm), np.max(arm - math.pi / 2))
-    for c in traj["contacts"]:
-        force, moment = np.array(c["force"]), np.array(c["moment"])
-        out[f"{c['frame']} normal"] = -force[:, 1].min() / weight
-        out[f"{c['frame']} friction"] = (np.abs(force[:, 0]) - op3.MU * force[:, 1]).max() / weight
-        cop = np.maximum(moment - op3.SOLE_TOE * force[:, 1], op3.SOLE_HEEL * force[:, 1] - moment)
-        out[f"{c['frame']} cop"] = cop.max() / (weight * op3.SOLE_TOE)
-    return out
 
 
 def test_inequalities_hold_at_the_samples_to_solver_tolerance(solved):

@@ -1,16 +1,21 @@
-"""Re-checking a reduced-order BSB solution outside the NLP, on a finer time grid, with Pinocchio.
+"""Re-checking BSB solutions outside the NLP, on a finer time grid than its constraint samples.
 
-The NLP samples its path constraints; this evaluates the solved B-spline independently (SciPy) and the
-dynamics with Pinocchio's rnea and centre-of-mass algorithms, and reports the worst violation of every
-constraint, normalised by its bound (0 or less means satisfied).
+Reduced model: the solved B-spline evaluated independently (SciPy) and the dynamics with Pinocchio's
+rnea and centre-of-mass algorithms. OP3: the exported trajectory (docs/CONTRACTS.md: joints, torques,
+each foot's wrench) read against the servo, joint-range and contact limits. Both report the worst
+violation of every constraint, normalised by its bound (0 or less means satisfied).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pinocchio as pin
 from scipy.interpolate import BSpline
 
+from ..conditions import Op3Condition
+from ..models import op3, op3_pose
 from ..models.reduced import GRAVITY, pinocchio_model
 from ..problems.reduced_bsb import RawSolution, ReducedBSB
 
@@ -47,3 +52,26 @@ def recheck_reduced(problem: ReducedBSB, sol: RawSolution, refine: int = 10) -> 
     worst["final_com_x"] = (abs(com[0]) - reach) / reach
     worst["final_rest"] = float(max(np.max(np.abs(vcom)), np.max(np.abs(acom))))
     return {k: float(v) for k, v in worst.items()}
+
+
+def recheck_op3(condition: Op3Condition, traj: dict) -> dict[str, float]:
+    """The worst normalised violation of every OP3 limit (negative: inside) along an exported
+    trajectory `traj`: torque, joint speed and the torque-speed hexagon (to their limits), joint
+    ranges (rad) and the arm orientation of eq. 16 (rad), and per foot frame its normal force,
+    friction and CoP (as a moment, the whole weight at the toe) relative to the weight."""
+    tau, qd = np.array(traj["tau"]) / op3.TORQUE_LIMIT, np.array(traj["qdot"])[:, 3:] / op3.SPEED_LIMIT
+    q = np.array(traj["q"])
+    weight = (op3_pose.stance_model(condition.description)[0].mass + condition.mass) * op3.GRAVITY
+    out = {"torque": np.abs(tau).max() - 1, "speed": np.abs(qd).max() - 1, "hexagon": np.abs(tau + qd).max() - 1}
+    limits = [(q[:, op3.JOINT_NAMES.index(n)] - lo, hi - q[:, op3.JOINT_NAMES.index(n)])
+              for n, (lo, hi) in op3.JOINT_LIMITS.items()]
+    out["joint_range"] = -min(float(np.min(s)) for pair in limits for s in pair)
+    arm = q[:, op3.JOINT_NAMES.index("base_pitch")] + q[:, op3.JOINT_NAMES.index("r_sho_pitch")] - math.pi / 2
+    out["arm_orientation"] = max(np.max(-math.pi / 4 - arm), np.max(arm - math.pi / 2))
+    for c in traj["contacts"]:
+        force, moment = np.array(c["force"]), np.array(c["moment"])
+        out[f"{c['frame']} normal"] = -force[:, 1].min() / weight
+        out[f"{c['frame']} friction"] = (np.abs(force[:, 0]) - op3.MU * force[:, 1]).max() / weight
+        cop = np.maximum(moment - op3.SOLE_TOE * force[:, 1], op3.SOLE_HEEL * force[:, 1] - moment)
+        out[f"{c['frame']} cop"] = cop.max() / (weight * op3.SOLE_TOE)
+    return {k: float(v) for k, v in out.items()}
