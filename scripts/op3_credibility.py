@@ -11,9 +11,10 @@ solution's trajectory on a grid `--refine` times finer than the NLP's constraint
 where it happens, and the smallest collision clearance where the solve reports one (a model with
 collision geometry). Why solve again: the store keeps a solution's decision vector to 4 significant
 digits, and the spline rebuilt from those digits is not the solved motion (near t = T its torques
-run to several times the limit). The BSB at 0 / 0.6 / 1.2 kg and the critical mass with its interval
-within 0.5 % of the peak come from `readings` (at CoM Y = 0.22 m from the fit over hip heights, and
-the range over hip heights) over every stored point.
+run to several times the limit). A result that carries its own fine-grid re-check (`recheck`,
+measured when it was solved) is read from that instead, every point of the grid. The BSB at 0 / 0.6
+/ 1.2 kg and the critical mass with its interval within 0.5 % of the peak come from `readings` (at
+CoM Y = 0.22 m from the fit over hip heights, and the range over hip heights) over every stored point.
 """
 
 from __future__ import annotations
@@ -55,10 +56,11 @@ def sweep_conditions(step_length: float, hip_every: int = 1, mass_every: int = 1
 
 def recheck_sweeps(store: Store, step_length: float, refine: int, hip_every: int, mass_every: int,
                    progress: Callable[[str], None]) -> dict:
-    """The trunk pitch range over every stored solved point of one step length, and on the subset
-    (`hip_every`, `mass_every`) each point solved again from its stored solution and re-checked on
-    the fine grid: the worst excess per limit with its condition, the worst collision clearance
-    where the solve reports one, and how far the new BSBs lie from the stored ones."""
+    """The trunk pitch range over every stored solved point of one step length, and the worst excess
+    per limit on the fine grid with its condition, the worst collision clearance where the model has
+    collision geometry, and how far BSBs solved again lie from the stored ones: from each result's
+    own stored re-check where it has one (`recheck`, measured at solve time), else on the subset
+    (`hip_every`, `mass_every`) by solving again from the stored solution and re-checking that."""
     pitch = op3.JOINT_NAMES.index("base_pitch")
     lo, hi, stored = math.inf, -math.inf, 0
     for condition in sweep_conditions(step_length):
@@ -68,27 +70,33 @@ def recheck_sweeps(store: Store, step_length: float, refine: int, hip_every: int
             lo, hi, stored = min(lo, q.min()), max(hi, q.max()), stored + 1
     excess: dict[str, tuple[float, Op3Condition | None]] = {k: (-math.inf, None) for k in CHECKS}
     collision: tuple[float, Op3Condition | None] = (math.inf, None)
-    shift, solved, failed = 0.0, 0, 0
-    for condition in sweep_conditions(step_length, hip_every, mass_every):
+    shift, solved, failed, read, grid = 0.0, 0, 0, 0, 0
+    subset = set(sweep_conditions(step_length, hip_every, mass_every))
+    for condition in sweep_conditions(step_length):
         result = store.get_result(condition)
         if result is None or not result["success"]:
             continue
-        fresh = op3_bsb.solve_op3(condition, result)
-        if not fresh["success"]:
-            failed += 1
+        if "recheck" in result:  # measured at solve time on the fine grid, from the unrounded solution
+            checks, checked, grid, read = result["recheck"], result, result["recheck"]["grid_points"], read + 1
+        elif condition in subset:
+            checked = op3_bsb.solve_op3(condition, result)
+            if not checked["success"]:
+                failed += 1
+                continue
+            grid = refine * (len(op3_bsb.problem(step_length, condition.description).times) - 1) + 1
+            checks = recheck_op3(condition, op3_bsb.resample(checked, grid))
+            shift, solved = max(shift, abs(checked["velocity"] - result["velocity"])), solved + 1
+            progress(f"sl {step_length}: {solved} points solved again and re-checked")
+        else:
             continue
-        grid = refine * (len(op3_bsb.problem(step_length, condition.description).times) - 1) + 1
-        checks = recheck_op3(condition, op3_bsb.resample(fresh, grid))
         for key in CHECKS:
             if worst(checks, key) > excess[key][0]:
                 excess[key] = (worst(checks, key), condition)
-        clearance = clearance_m(fresh)
+        clearance = clearance_m(checked)
         if clearance is not None and clearance < collision[0]:
             collision = (clearance, condition)
-        shift, solved = max(shift, abs(fresh["velocity"] - result["velocity"])), solved + 1
-        progress(f"sl {step_length}: {solved} points solved again and re-checked")
     return {"excess": excess, "pitch": (lo, hi), "stored": stored, "solved": solved, "failed": failed,
-            "grid": grid, "shift": shift, "collision": collision}
+            "read": read, "grid": grid, "shift": shift, "collision": collision}
 
 
 def clearance_m(result: dict) -> float | None:
@@ -157,9 +165,9 @@ def main() -> None:
             return "skipped: the model has no collision geometry"
         return f"{1e3 * c['collision'][0]:+.2f} mm{where(c['collision'][1])}"
 
-    rows = [["stored solved points (trunk pitch) / solved again and re-checked (grid points)",
-             *(f"{c[0]['stored']} / {c[0]['solved']} ({c[0]['grid']}), {c[0]['failed']} failed again"
-               for c in columns.values())],
+    rows = [["stored solved points (trunk pitch) / re-checked: stored re-check + solved again (grid points)",
+             *(f"{c[0]['stored']} / {c[0]['read']} + {c[0]['solved']} ({c[0]['grid']}), "
+               f"{c[0]['failed']} failed again" for c in columns.values())],
             ["largest change of a BSB solved again from its stored solution (m/s)",
              *(f"{c[0]['shift']:.1e}" for c in columns.values())],
             ["trunk pitch range (rad / deg)", *(f"{c[0]['pitch'][0]:+.2f} to {c[0]['pitch'][1]:+.2f} / "
