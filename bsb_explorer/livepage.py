@@ -23,8 +23,10 @@ from .api.app import create_app
 from .viewer import Viewer
 
 CHROMIUM = "/usr/bin/chromium"
+# --disable-dev-shm-usage: a container's /dev/shm can be as small as 64 MB, too small for the 3D views.
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--disable-dev-shm-usage"]
 VIEWPORT = {"width": 1400, "height": 900}
 # Small stand-in for the shipped database: the paper's reference condition and one neighbour per axis.
 FALLBACK_SWEEPS = [(1.0, 1.0), (0.5, 1.0), (1.0, 2.0)]
@@ -105,6 +107,59 @@ def chromium() -> Iterator[Any]:
             yield browser
         finally:
             browser.close()
+
+
+class Relaunching:
+    """A Chromium, and one page of `url` shared by many callers, both started again (with their
+    Playwright driver) when a crash has taken them down: a crash then costs the caller it happened
+    to, not every caller after it. A context manager; leaving it stops the browser and the driver."""
+
+    def __init__(self, url: str) -> None:
+        self._url = url
+        self._playwright: Any = None
+        self._browser: Any = None
+        self._shared: tuple[Any, list[str]] | None = None
+
+    def __enter__(self) -> Relaunching:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop()
+
+    def browser(self) -> Any:
+        """The running browser, launched again first if it (or its driver) no longer answers."""
+        from playwright.sync_api import Error
+
+        if self._browser is not None:
+            try:
+                self._browser.new_context().close()  # a round trip to the browser through the driver
+                return self._browser
+            except Error:
+                self._stop()
+        from playwright.sync_api import sync_playwright
+
+        self._playwright = sync_playwright().start()
+        self._browser = self._playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        return self._browser
+
+    def shared_page(self) -> tuple[Any, list[str]]:
+        """The shared page (see `open_page`), opened again in a new browser should the old one be gone."""
+        browser = self.browser()
+        if self._shared is None or self._shared[0].context.browser is not browser:
+            self._shared = open_page(browser, self._url)
+        return self._shared
+
+    def _stop(self) -> None:
+        from playwright.sync_api import Error
+
+        # After a crash closing can fail; what is left is gone with the driver either way.
+        for close in (self._browser and self._browser.close, self._playwright and self._playwright.stop):
+            try:
+                if close:
+                    close()
+            except Error:
+                pass
+        self._playwright = self._browser = self._shared = None
 
 
 def open_page(browser: Any, url: str, timeout_ms: float = 30_000) -> tuple[Any, list[str]]:

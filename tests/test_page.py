@@ -1,20 +1,26 @@
 """The page in a real browser: Debian's headless Chromium against the real app under uvicorn, on a
 copy of the shipped database (or a small one solved here when none is built), with the job queue
-and the viser viewer running. One server and one page serve the whole file to keep it short."""
+and the viser viewer running. One server and one page serve the whole file to keep it short; the
+browser and that page are started again after a crash (livepage.Relaunching)."""
 
 import csv
 import io
 import os
+import signal
 import time
+from pathlib import Path
 from urllib.parse import urlsplit
 
 import httpx
+import numpy as np
 import pytest
 
 from bsb_explorer import livepage
 
 # CI installs Debian's chromium (.ci/run) and runs these; elsewhere they say why they did not run.
-pytestmark = [pytest.mark.browser,
+# A browser crash (the driver's connection gone, which no assertion causes) is retried once on a
+# browser started again; any other failure fails at once.
+pytestmark = [pytest.mark.browser, pytest.mark.flaky(reruns=1, only_rerun=["TargetClosedError"]),
               pytest.mark.skipif(not os.path.exists(livepage.CHROMIUM),
                                  reason=f"needs Debian's chromium at {livepage.CHROMIUM} (apt-get install chromium)")]
 Image = pytest.importorskip("PIL.Image")
@@ -31,17 +37,22 @@ def live(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def browser():
-    with livepage.chromium() as b:
-        yield b
+def chromium(live):
+    with livepage.Relaunching(live.url + "/") as c:
+        yield c
 
 
-@pytest.fixture(scope="module")
-def opened(live, browser):
-    return livepage.open_page(browser, live.url + "/")
+@pytest.fixture
+def browser(chromium):
+    return chromium.browser()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
+def opened(chromium):
+    return chromium.shared_page()
+
+
+@pytest.fixture
 def page(opened):
     return opened[0]
 
@@ -177,11 +188,16 @@ def test_viewer_frame_connects_and_its_canvas_animates(page):
     frame.locator("canvas").first.wait_for(timeout=20_000)
     page.locator("#viewer_panel").scroll_into_view_if_needed()
     time.sleep(1.0)  # the first frames of the scene arrive over the websocket
-    first = canvas_shot(page)
-    time.sleep(0.6)
-    second = canvas_shot(page)
-    changed = sum(a != b for a, b in zip(first.getdata(), second.getdata()))
-    assert changed > 50, "the 3D view did not move between two shots"
+    first = np.asarray(canvas_shot(page))
+    # Several later shots, 0.37 s apart: a looping motion whose period divides one spacing would
+    # otherwise show the same frame twice.
+    changed = []
+    for _ in range(5):
+        time.sleep(0.37)
+        changed.append(int((first != np.asarray(canvas_shot(page))).any(axis=2).sum()))
+        if changed[-1] > 50:
+            break
+    assert changed[-1] > 50, f"the 3D view did not move between shots (pixels changed: {changed})"
 
 
 def test_viewer_frame_has_a_renderer_process_of_its_own(page, live, browser):
@@ -439,3 +455,29 @@ def test_phone_layout_projector_theme_and_print(live, browser):
         assert phone.evaluate("getComputedStyle(document.getElementById('viewer_panel')).display") == "none"
     finally:
         phone.close()
+
+
+def _driver_pids() -> list[int]:
+    """This process's Playwright driver processes (node, started with `run-driver`)."""
+    pids = []
+    for status in Path("/proc").glob("[0-9]*/status"):
+        try:
+            ppid = int(next(line for line in status.read_text().splitlines() if line.startswith("PPid:")).split()[1])
+            cmdline = (status.parent / "cmdline").read_bytes()
+        except (OSError, StopIteration):
+            continue
+        if ppid == os.getpid() and b"run-driver" in cmdline:
+            pids.append(int(status.parent.name))
+    return pids
+
+
+def test_a_crash_costs_one_test_the_browser_and_page_start_again(chromium):
+    before = chromium.shared_page()
+    (pid,) = _driver_pids()
+    os.kill(pid, signal.SIGKILL)  # the driver gone takes the browser with it, as a crash would
+    deadline = time.monotonic() + 10  # asyncio's child watcher reaps it
+    while pid in _driver_pids() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    page, errors = chromium.shared_page()
+    assert page is not before[0] and _driver_pids() != [pid]
+    assert page.evaluate("document.body.dataset.ready") == "1" and errors == []
