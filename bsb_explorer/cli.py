@@ -182,8 +182,12 @@ def cmd_lift(args: argparse.Namespace) -> None:
 def cmd_simulate(args: argparse.Namespace) -> None:
     from .simulation import cases
 
-    if args.model not in ("reduced", "op3"):
-        raise BadInput(f"model: no simulation of {args.model!r} (reduced or op3)")
+    if args.model == "lift":
+        return _simulate_lift(args)
+    if args.task is not None:
+        raise BadInput(f"task: only `simulate lift` takes one (got {args.task!r})")
+    if args.velocity_scale is None:
+        raise BadInput("--velocity-scale: required for a push of the reduced mechanism or the OP3")
     condition = _point_condition(args)
     if not 0.0 <= args.velocity_scale <= 3.0:
         raise BadInput("--velocity-scale: must be in [0, 3] (times the BSB)")
@@ -199,6 +203,40 @@ def cmd_simulate(args: argparse.Namespace) -> None:
                 f"foot tilt max {result['foot_tilt_max']:.4f} rad, settle time {result['settle_time']}")
 
     _emit(result, args.json, text)
+
+
+def _simulate_lift(args: argparse.Namespace) -> None:
+    """`simulate lift hold|release`: the stored lifting trajectory (solved here if the store lacks it)
+    tracked in MuJoCo, its outcome stored with `--db`."""
+    from . import engine
+    from .conditions import LiftingCondition
+    from .simulation import cases
+
+    if args.task is None:
+        raise BadInput("task: `simulate lift` needs hold or release")
+    mass = 0.6 if args.mass is None else args.mass
+    condition = _condition(LiftingCondition, {"task": args.task, "mass": mass, "constraint": args.constraint},
+                           {"task": "task", "mass": "--mass", "constraint": "--constraint"})
+    store = _read_store(args.db)
+    result = store.get_result(condition)
+    if result is None:
+        result = engine.solve(condition, inputs=resolve(registry.get("lifting").inputs)(store, condition))
+    try:
+        sim = cases.simulate_lift(condition, result, args.variant)
+    except ValueError as err:  # an infeasible task has nothing to track
+        raise BadInput(f"task: {err}") from None
+    if args.store:
+        from .simulation import validate
+        from .store import Store
+
+        Store(args.store).put_simulations([validate.lift_row(sim)])
+
+    def text() -> str:
+        return (f"lift {condition.task} ({condition.constraint}, {condition.mass} kg, {sim['variant']}): "
+                f"{sim['outcome']}; CoM X velocity at T1 {sim['initial_velocity']:+.4f} m/s against the BSB's "
+                f"{sim['bsb_velocity']}; foot tilt max {sim['foot_tilt_max']:.4f} rad, settle time {sim['settle_time']}")
+
+    _emit(sim, args.json, text)
 
 
 def cmd_validate(args: argparse.Namespace) -> None:
@@ -302,8 +340,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
         return p
 
-    def condition_args(p: argparse.ArgumentParser, with_mass: bool) -> None:
-        p.add_argument("model", choices=[f.name for f in registry.families() if f.cli_solve])
+    def condition_args(p: argparse.ArgumentParser, with_mass: bool, extra_models: tuple[str, ...] = ()) -> None:
+        p.add_argument("model", choices=[*(f.name for f in registry.families() if f.cli_solve), *extra_models])
         p.add_argument("--torque-scale", type=float, help="reduced: torque limit / 3.56 N m")
         p.add_argument("--bos-scale", type=float, help="reduced: BoS / 0.127 m")
         if with_mass:
@@ -327,11 +365,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mass-step", type=float, default=0.05)
     p.add_argument("--db", help="op3: resumable SQLite file")
     p.add_argument("--workers", type=int, default=1)
-    p = command("simulate", cmd_simulate, "Simulate a push of k times the BSB in MuJoCo and classify the outcome.")
-    condition_args(p, with_mass=True)
-    p.add_argument("--velocity-scale", type=float, required=True, help="k: the push as a multiple of the BSB")
+    p = command("simulate", cmd_simulate, "Simulate a push of k times the BSB in MuJoCo and classify the outcome "
+                "(lift: track a lifting trajectory, paper Fig. 12).")
+    condition_args(p, with_mass=True, extra_models=("lift",))
+    p.add_argument("task", nargs="?", choices=["hold", "release"], help="lift: the task")
+    p.add_argument("--velocity-scale", type=float, help="k: the push as a multiple of the BSB (reduced, op3)")
+    p.add_argument("--constraint", choices=["bsb", "cop-margin"], default="bsb", help="lift: the threshold at T1")
     p.add_argument("--variant", choices=["ideal", "servo"], default="ideal",
                    help="ideal: the NLP's dynamics; servo: with the servos' armature, damping, friction")
+    p.add_argument("--db", help="lift: the store the trajectory is read from (default: yours or the shipped one)")
+    p.add_argument("--store", metavar="PATH", help="lift: store the outcome in this SQLite file (table `simulations`)")
     p = command("validate", cmd_validate, "Validation sweep: pushes of k x BSB in MuJoCo for k in 0.8-1.2, the "
                 "largest balancing k per condition, and the BSB-vs-simulation confusion table.")
     p.add_argument("model", choices=["reduced", "op3"])

@@ -178,6 +178,19 @@ def _cold_start(prob: _Problem, z0) -> np.ndarray:
 REPORT_POINTS = 8 * INTERVALS + 1
 
 
+def start_bounds(prob: _Problem, z0, initial_rates=None) -> tuple[np.ndarray, np.ndarray]:
+    """Variable bounds with the first control point at the initial pose `z0` (eq. 12) and, given
+    `initial_rates`, the free coordinates' rates at t = 0 fixed too (they depend on the first two
+    control points only, so that is a bound)."""
+    lbx, ubx = prob.lbx.copy(), prob.ubx.copy()
+    n = prob.spline.n_ctrl
+    lbx[0: n * prob.nz: n] = ubx[0: n * prob.nz: n] = z0
+    if initial_rates is not None:
+        slope = prob.spline.basis(np.zeros(1), 1)[0, 1]
+        lbx[1: n * prob.nz: n] = ubx[1: n * prob.nz: n] = z0 + np.asarray(initial_rates, dtype=float) / slope
+    return lbx, ubx
+
+
 def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multipliers: bool = False,
               initial_rates=None) -> dict:
     """Solve one BSB point; never raises for a solver failure or a pose that does not exist.
@@ -189,8 +202,7 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
     Contacts: foot p = 1 is the right foot at X = 0, p = 2 the left foot at X = sl; force is
     [Fx, Fy] in the paper frame, cop the CoP X relative to the sole centre, moment about it.
     `initial_rates` (opt-in, for the simulation's reference) fixes the free coordinates' rates at
-    t = 0, so the push is given rather than maximised (a feasibility problem): they depend on the
-    first two control points only, so it is a bound.
+    t = 0, so the push is given rather than maximised (a feasibility problem; `start_bounds`).
     """
     base = {"model": "op3", "condition": condition.key(), "velocity": None, "success": False,
             "iterations": 0, "solve_time_s": 0.0, "settings": settings()}
@@ -201,12 +213,7 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
         return {**base, "status": "Initial_Pose_Infeasible", "error": str(err)}
     prob = problem(condition.step_length, condition.description)
     z0 = np.asarray(pose["z"])
-    lbx, ubx = prob.lbx.copy(), prob.ubx.copy()
-    n = prob.spline.n_ctrl
-    lbx[0: n * prob.nz: n] = ubx[0: n * prob.nz: n] = z0  # first control point = initial pose (eq. 12)
-    if initial_rates is not None:
-        slope = prob.spline.basis(np.zeros(1), 1)[0, 1]
-        lbx[1: n * prob.nz: n] = ubx[1: n * prob.nz: n] = z0 + np.asarray(initial_rates, dtype=float) / slope
+    lbx, ubx = start_bounds(prob, z0, initial_rates)
     x0 = _cold_start(prob, z0)
     solver, duals = prob.solver, {}
     start_from = (warm or {}).get("warm_start") or {}

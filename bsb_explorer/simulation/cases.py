@@ -1,9 +1,9 @@
-"""One simulated push per call, for a condition of either model: the library side of
-`bsb-explorer simulate`."""
+"""One simulated push per call, for a condition of either model, or one lifting task's trajectory:
+the library side of `bsb-explorer simulate`."""
 
 from __future__ import annotations
 
-from bsb_explorer.conditions import Op3Condition, ReducedCondition
+from bsb_explorer.conditions import LiftingCondition, Op3Condition, ReducedCondition
 from bsb_explorer.simulation import reference, robots, run
 from bsb_explorer.simulation.mjcf import Variant
 
@@ -30,3 +30,11 @@ def simulate_op3(condition: Op3Condition, velocity_scale: float, variant: Varian
 
 def _stamp(result: dict, condition, velocity_scale: float) -> dict:
     return {**result, "condition": condition.key(), "velocity_scale": float(velocity_scale)}
+
+
+def simulate_lift(condition: LiftingCondition, result: dict, variant: Variant = "ideal") -> dict:
+    """Track the lifting task's solved trajectory `result` (the stored one, `Store.get_result`) from
+    rest in the squat, as the paper's Fig. 12 does, and classify how it ends."""
+    push = reference.lift_push(result)
+    spec = robots.op3_spec(condition.mass)
+    return {**run.simulate_push(spec, push, variant), "condition": condition.key(), "velocity_scale": None}

@@ -56,8 +56,9 @@ class Push:
     hold: Reference  # the static pose before the push (settling on the soft contact)
     limits: TorqueLimits
     sensor: np.ndarray  # (actuated x nq): the controlled coordinates are sensor @ qpos, rates sensor @ qvel
-    bsb_velocity: float
+    bsb_velocity: float | None
     initial_velocity: float  # CoM X velocity of the push, k times the BSB's
+    release_tick: int | None = None  # servo tick of `reference` at which the object leaves the hands
 
 
 def servo_times(duration: float) -> np.ndarray:
@@ -148,6 +149,7 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
     """The push of k times the BSB for an OP3 condition (`bsb`: its solved result, else solved here)."""
     from bsb_explorer.models import op3, op3_pose
     from bsb_explorer.problems import op3_bsb
+    from bsb_explorer.simulation import op3_margin
 
     bsb = bsb or op3_bsb.solve_op3(condition)
     if not bsb["success"]:
@@ -156,6 +158,7 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
     times = servo_times(prob.spline.duration)
     boundary = op3_bsb.evaluate(prob, bsb["warm_start"]["x"], condition.mass, times)
     qdot0 = k * boundary["qd"][0]
+    z0 = np.asarray(bsb["warm_start"]["x"][:: prob.spline.n_ctrl][: prob.nz])
     plan, kind = boundary, "boundary"
     if k < 1.0:
         names = list(op3.JOINT_NAMES)
@@ -163,8 +166,10 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
         raw = op3_bsb.solve_op3(condition, warm=bsb, initial_rates=qdot0[free])
         plan, kind = boundary, "boundary_fallback"
         if raw["success"]:
-            plan, kind = op3_bsb.evaluate(prob, raw["warm_start"]["x"], condition.mass, times), "from_start"
-    z0 = np.asarray(bsb["warm_start"]["x"][:: prob.spline.n_ctrl][: prob.nz])
+            # a feasible plan from the start, then the one with the widest margin to the limits
+            x = np.asarray(raw["warm_start"]["x"])
+            widest = op3_margin.widest_margin_x(prob, z0, qdot0[free], x, condition.mass)
+            plan, kind = op3_bsb.evaluate(prob, x if widest is None else widest[0], condition.mass, times), "from_start"
     hold = prob.instant(z0, np.zeros(prob.nz), np.zeros(prob.nz), FREE_SPLIT, condition.mass)
     hold = dict(zip(prob.instant.name_out(), hold))
     act = slice(len(op3.BASE_JOINTS), len(op3.JOINT_NAMES))
@@ -176,4 +181,46 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
         limits=TorqueLimits(op3.TORQUE_LIMIT, op3.SPEED_LIMIT, hexagon=True),
         sensor=np.eye(len(op3.JOINT_NAMES))[act],
         bsb_velocity=float(boundary["com_vel"][0, 0]), initial_velocity=float(k * boundary["com_vel"][0, 0]),
+    )
+
+
+# --- OP3 lifting ----------------------------------------------------------------------------------
+def lift_push(result: dict) -> Push:
+    """The simulation case of a solved lifting task (`problems.lifting.solve_task`'s result, as
+    stored): at rest in the squat, tracking the task's trajectory (both phases), the object gone from
+    T1 for a release. There is no push: `initial_velocity` is the planned CoM X velocity at T1 (of the
+    CoM the basin judges), `bsb_velocity` the basin's bound on it at that CoM X (None without a basin)."""
+    from bsb_explorer.models import op3
+
+    traj = result.get("trajectory")
+    if not result.get("feasible") or traj is None:
+        raise ValueError(f"the lifting task has no trajectory to track ({result.get('status')})")
+    t = np.asarray(traj["t"], dtype=float)
+    times = servo_times(t[-1])
+    # T1 appears twice on the report grid (the state may jump there): interpolate each phase on its own
+    phase = np.asarray(traj["phase"])
+    in_phase2 = times > result["T1"]
+
+    def on_grid(values) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        out = np.empty((times.size, values.shape[1]))
+        for p, mask in ((0, ~in_phase2), (1, in_phase2)):
+            rows = phase == p
+            out[mask] = np.column_stack([np.interp(times[mask], t[rows], col) for col in values[rows].T])
+        return out
+
+    act = slice(len(op3.BASE_JOINTS), len(op3.JOINT_NAMES))
+    q, qdot, tau, com = (on_grid(traj[k]) for k in ("q", "qdot", "tau", "com"))
+    mass = np.asarray(traj["object_mass"], dtype=float)
+    release = int(np.searchsorted(times, result["T1"], side="right")) if mass[-1] < mass[0] else None
+    state = result.get("standing_state") or {}
+    bounds = state.get("bsb_velocity_range")
+    return Push(
+        qpos=q[0], qvel=np.zeros(q.shape[1]),
+        reference=Reference(times, q[:, act], qdot[:, act], tau, "lifting", com[:, 1]),
+        hold=static_reference(q[0, act], tau[0]),  # the trajectory starts at rest in the squat
+        limits=TorqueLimits(op3.TORQUE_LIMIT, op3.SPEED_LIMIT, hexagon=True),
+        sensor=np.eye(len(op3.JOINT_NAMES))[act],
+        bsb_velocity=None if bounds is None else float(bounds[1]),
+        initial_velocity=float(state.get("com_xdot", 0.0)), release_tick=release,
     )

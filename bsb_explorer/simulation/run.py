@@ -7,6 +7,7 @@ the joint velocities jump to the push (`reference.Push.qvel`) and the plan's clo
 
 from __future__ import annotations
 
+import copy
 import math
 from functools import lru_cache
 
@@ -75,7 +76,7 @@ class Simulation:
     def track(self, ref: Reference, ticks: int, push: Push, on_tick=None) -> int:
         """Run `ticks` servo periods tracking `ref`; `on_tick(i)` is called before each step and may
         return True to stop (the number of ticks run is returned)."""
-        m, d, sensor, limits = self.model, self.data, push.sensor, push.limits
+        d, sensor, limits = self.data, push.sensor, push.limits
         q_ref, qd_ref, tau_ff = ref.padded(ticks)
         kp, kd = self.kp, self.kd
         for i in range(ticks):
@@ -83,8 +84,22 @@ class Simulation:
                 return i
             q, qd = sensor @ d.qpos, sensor @ d.qvel
             d.ctrl[:] = controller.command(tau_ff[i], q_ref[i], qd_ref[i], q, qd, limits, kp, kd)
-            mujoco.mj_step(m, d, self.substeps)
+            mujoco.mj_step(self.model, d, self.substeps)  # self.model: a release swaps it mid-run
         return ticks
+
+    def release_object(self) -> None:
+        """The object leaves the hands: its welded bodies lose their mass (in a copy of the model, which
+        is shared between runs), and the derived constants (subtree masses) are recomputed."""
+        m = copy.deepcopy(self.model)
+        for b in range(m.nbody):
+            if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b).startswith("object"):
+                m.body_mass[b], m.body_inertia[b] = 0.0, mjcf.POINT_INERTIA
+        d = self.data
+        state = d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), d.time
+        mujoco.mj_setConst(m, d)  # uses `d` as scratch at qpos0: the state is put back below
+        d.qpos[:], d.qvel[:], d.ctrl[:], d.time = state
+        mujoco.mj_forward(m, d)
+        self.model = m
 
     def normal_forces(self) -> float:
         """Sum of the normal contact forces (N) on the robot."""
@@ -123,13 +138,15 @@ class Simulation:
         state = {"n": 0, "fell": None, "diverged": False}
 
         def on_tick(i: int) -> bool:
+            if i == push.release_tick:
+                self.release_object()
             if i % RECORD_EVERY:
                 return False
             if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.isfinite(d.qpos).all():
                 state["diverged"] = True
                 return True
             r = i // RECORD_EVERY
-            mujoco.mj_subtreeVel(m, d)
+            mujoco.mj_subtreeVel(self.model, d)
             raw["qpos"][r], raw["com"][r], raw["com_vel"][r] = d.qpos, d.subtree_com[0], d.subtree_linvel[0]
             raw["sites"][r] = d.site_xpos[sites]
             raw["other"][r] = self.other_contact()

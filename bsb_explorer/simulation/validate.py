@@ -43,6 +43,12 @@ def largest_balancing(simulate: Callable[[float], dict], grid: Iterable[float] =
     }
 
 
+def lift_row(result: dict) -> dict:
+    """The stored row of one simulated lifting task (`cases.simulate_lift`): its one run, no k."""
+    return {"condition": result["condition"], "variant": result["variant"], "bsb_velocity": result["bsb_velocity"],
+            "runs": [{"k": None, **{f: result[f] for f in _KEEP}}]}
+
+
 def confusion(rows: Iterable[dict]) -> dict:
     """BSB verdict (inside: k <= 1) against the simulation (balanced or not), over the grid pushes."""
     table = {"inside": {"balanced": 0, "not_balanced": 0}, "outside": {"balanced": 0, "not_balanced": 0}}

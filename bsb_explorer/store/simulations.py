@@ -23,7 +23,8 @@ class Simulations:
     settings: Callable[[str], tuple[dict, str]]
 
     def put_simulations(self, rows: Iterable[dict]) -> int:
-        """Store validation rows, keyed by condition, variant and the BSB settings hash (replacing)."""
+        """Store validation rows (or a lifting task's run, `validate.lift_row`), keyed by condition, variant
+        and the settings hash of the condition's family (replacing)."""
         records = []
         for row in rows:
             condition = registry.parse_condition(row["condition"]["model"], row["condition"])
@@ -34,7 +35,8 @@ class Simulations:
                 **{k: v for k, v in condition.key().items() if k != "model"},
                 "bsb_velocity": row.get("bsb_velocity"), "limit": row.get("limit"),
                 "limit_upper": row.get("limit_upper"), "error": row.get("error"),
-                "pushes": dumps(row.get("grid", []) + row.get("bisection", [])).decode(), "created": time.time(),
+                "pushes": dumps(row.get("grid", []) + row.get("bisection", []) + row.get("runs", [])).decode(),
+                "created": time.time(),
             })
         with self._write() as db:
             db["simulations"].insert_all(records, pk="key", replace=True, alter=True)

@@ -1,0 +1,116 @@
+"""The OP3's plan from a push below its BSB that keeps the widest margin to its limits.
+
+A push of k < 1 times the BSB leaves the BSB NLP without an objective (qdot(0) is given), and a bare
+feasible point hugs the limits as the boundary solution does: measured at 0.6 kg, hip 0.19 m, sl = 0,
+the plans for k = 0.8-0.95 put a sole's CoP within 0.3 mm of its toe and end with the CoM at 0.035-0.061
+m of a 0.0635 m half sole, so the first tracking error of the simulated robot tips a foot. This NLP
+is the BSB NLP (`problems.op3_bsb`, the same variables, rows and bounds) with one more variable, the
+margin s, maximised, and rows that keep the limits the BSB says bind (torque, the torque-speed
+hexagon, both soles' CoP, the final CoM range) a fraction s of its half range inside it, and that
+ends with the whole robot at rest (`_rest_rows`). The reduced
+mechanism's plans do the same by bisection on a limit scale (`reference.widest_margin_plan`); here
+the margin is one variable, so one solve finds it.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from bsb_explorer.models import op3, op3_pose
+from bsb_explorer.problems import op3_bsb
+from bsb_explorer.problems import op3_formulation as formulation
+from bsb_explorer.problems.op3_settings import IPOPT
+
+MARGIN_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 3, "max_iter": 150, "max_wall_time": 4.0,
+                "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8, "slack_bound_frac": 1e-8,
+                "mu_init": 1e-4}
+"""Looser than the BSB's own tolerances, and a time limit: the margin need not be optimal, the plan
+only feasible with a wide one, so the last iterate is kept if it is feasible (`FEASIBLE`). The start is
+a feasible plan, so IPOPT is told not to push it off its bounds (its default push put the first
+iterate 73 N or rad/s^2 out of feasibility, measured, and the solve took 27 iterations of 0.4 s to come
+back). Measured at 0.6 kg, hip 0.19 m, sl = 0: k = 0.8 and 0.9 converge in 1.6 s and 0.4 s; k = 0.95,
+where the push leaves little room, still iterated after 150 iterations (280 s) at a margin of 0.063."""
+FEASIBLE = 1e-6
+"""Largest row or bound violation of a kept iterate (rows are scaled to the weight and the limits)."""
+
+_SOLVERS: dict[tuple[float, str], tuple[ca.Function, np.ndarray, np.ndarray]] = {}
+
+
+def _margin_rows(prob, x, s, mass) -> list:
+    """Rows that are >= 0 when every bounded quantity keeps the margin s."""
+    n, nz, na, samples = prob.spline.n_ctrl, prob.nz, len(formulation.ALPHAS), len(prob.times)
+    alphas = ca.reshape(x[n * nz: n * nz + na * samples], na, samples)
+    lifted = ca.reshape(x[n * nz + na * samples:], 3 * nz, samples)
+    outs = dict(zip(prob.instant.name_out(),
+                    prob.instant.map(samples)(lifted[:nz, :], lifted[nz:2 * nz, :], lifted[2 * nz:, :], alphas, mass)))
+    names = list(op3.JOINT_NAMES)
+    actuated = [names.index(j) for j in op3.ACTUATED_JOINTS]
+    tau = outs["tau"] / op3.TORQUE_LIMIT
+    speed = ca.vertcat(*[outs["qd"][i, :] for i in actuated]) / op3.SPEED_LIMIT
+    weight = (op3_pose.stance_model(prob.masses)[0].mass + 1.0) * op3.GRAVITY  # the NLP's force scale
+    half = (op3.SOLE_TOE - op3.SOLE_HEEL) / 2
+    fn2, m2 = outs["force2"][1, :] / weight, outs["moment2"] / weight
+    com_lo, com_hi = op3_bsb.final_com_range(prob.step_length)
+    com_half = (com_hi - com_lo) / 2
+    rows = []
+    # |value| <= 1 - s; not the joint speed itself, which the push sets at t = 0 (k times the BSB's,
+    # at its bound where the BSB is speed-limited): a margin on it would be 1 - k whatever the plan
+    for value in (tau, tau + speed):
+        rows += [ca.vec(1 - s - value), ca.vec(1 - s + value)]
+    a5 = alphas[formulation.ALPHAS.index("alpha5"), :]  # foot 1's CoP as a fraction of its sole
+    rows += [ca.vec(a5 - s / 2), ca.vec(1 - s / 2 - a5)]
+    rows += [ca.vec(m2 - (op3.SOLE_HEEL + s * half) * fn2), ca.vec((op3.SOLE_TOE - s * half) * fn2 - m2)]
+    com_end = outs["com"][0, samples - 1]
+    rows += [com_end - com_lo - s * com_half, com_hi - s * com_half - com_end]
+    return rows
+
+
+def _rest_rows(prob, x):
+    """Rates and accelerations of every free coordinate at T (rows = 0): the robot at rest at the end.
+    The BSB's own end (eq. 15) stills only the CoM; its solutions end with joints still turning
+    (measured: the knees at 1.6 rad/s, 28 rad/s^2 in a k = 0.8 plan), and a servo that then holds
+    the final pose stops them at once, which tipped the simulated feet 0.2 s after every such plan."""
+    n, nz, samples = prob.spline.n_ctrl, prob.nz, len(prob.times)
+    lifted = ca.reshape(x[n * nz + len(formulation.ALPHAS) * samples:], 3 * nz, samples)
+    return lifted[nz:, samples - 1]
+
+
+def _solver(prob) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+    """The margin NLP of a built BSB problem, with its row bounds (built once per process)."""
+    key = (prob.step_length, prob.masses)
+    if key not in _SOLVERS:
+        nlp = prob.nlp
+        x, mass, s = nlp["x"], nlp["p"][0], ca.SX.sym("s")
+        extra = ca.vertcat(*_margin_rows(prob, x, s, mass))
+        rest = _rest_rows(prob, x)
+        g = ca.vertcat(nlp["g"], extra, rest)
+        lbg = np.r_[prob.lbg, np.zeros(extra.shape[0] + rest.shape[0])]
+        ubg = np.r_[prob.ubg, np.full(extra.shape[0], np.inf), np.zeros(rest.shape[0])]
+        opts = {**prob.opts, "ipopt": {**IPOPT, **MARGIN_IPOPT}}
+        solver = ca.nlpsol("op3_margin", "ipopt", {"x": ca.vertcat(x, s), "p": nlp["p"], "f": -s, "g": g}, opts)
+        _SOLVERS[key] = (solver, lbg, ubg)
+    return _SOLVERS[key]
+
+
+def widest_margin_x(prob, z0: np.ndarray, initial_rates: np.ndarray, start_x: np.ndarray,
+                    mass: float) -> tuple[np.ndarray, float] | None:
+    """The decision vector (as `op3_bsb.evaluate` reads it) of the plan from pose `z0` with the free
+    coordinates' rates `initial_rates` that keeps the widest margin, and that margin (a fraction of
+    every limit's half range), started from `start_x` (a feasible plan of the same start); None if
+    IPOPT finds none."""
+    solver, lbg, ubg = _solver(prob)
+    lbx, ubx = op3_bsb.start_bounds(prob, z0, initial_rates)
+    x0 = np.array(start_x, dtype=float)
+    n = prob.spline.n_ctrl
+    for last in (n - 2, n - 1):  # the last three control points equal: at rest at T from the first iterate
+        x0[last: n * prob.nz: n] = x0[n - 3: n * prob.nz: n]
+    x0 = np.clip(x0, lbx[: len(start_x)], ubx[: len(start_x)])
+    x0 = np.r_[x0, np.array(prob.lift(x0)).ravel()]
+    sol = solver(x0=np.r_[x0, 0.0], lbx=np.r_[lbx, 0.0], ubx=np.r_[ubx, 1.0], lbg=lbg, ubg=ubg, p=[mass, 1.0])
+    x = np.array(sol["x"]).ravel()
+    g = np.array(sol["g"]).ravel()
+    violation = max(np.max(lbg - g), np.max(g - ubg), np.max(np.r_[lbx, 0.0] - x), np.max(x - np.r_[ubx, 1.0]))
+    if not np.isfinite(x).all() or violation > FEASIBLE:
+        return None
+    return x[: len(start_x)], float(x[-1])
