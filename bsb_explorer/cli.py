@@ -234,7 +234,8 @@ def _simulate_lift(args: argparse.Namespace) -> None:
     def text() -> str:
         return (f"lift {condition.task} ({condition.constraint}, {condition.mass} kg, {sim['variant']}): "
                 f"{sim['outcome']}; CoM X velocity at T1 {sim['initial_velocity']:+.4f} m/s against the BSB's "
-                f"{sim['bsb_velocity']}; foot tilt max {sim['foot_tilt_max']:.4f} rad, settle time {sim['settle_time']}")
+                f"{sim['bsb_velocity']}; foot tilt max {sim['foot_tilt_max']:.4f} rad, "
+                f"settle time {sim['settle_time']}")
 
     _emit(sim, args.json, text)
 
