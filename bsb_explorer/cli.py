@@ -417,7 +417,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Host names the server answers to beside loopback names and the --host name")
     p = command("precompute", cmd_precompute, "Build the precomputed database.")
     p.add_argument("--db")
-    p.add_argument("--suite", choices=[*registry.names(), "all"], default="reduced")
+    from .precompute import suite_names
+
+    p.add_argument("--suite", choices=suite_names(), default="reduced",
+                   help="a family's BSBs, all of them, or the MuJoCo validation sweeps (simulation[-family])")
     p.add_argument("--workers", type=int)
     p.add_argument("--dask-scheduler")
     p = command("summary", cmd_summary, "Critical and transition masses of every stored condition.")

@@ -94,6 +94,9 @@ KINDS: dict[str, Kind] = {
     "solve": Kind("solve", "bsb_explorer.jobs:solve_task", 300.0, 0, lambda store, result: store.put_results([result])),
     "sweep": Kind("sweep", "bsb_explorer.jobs:sweep_task", 3600.0, 1, Store.put_sweep),
     "chain": Kind("chain", "bsb_explorer.jobs:chain_task", 3600.0, 1, Store.put_results),
+    # an OP3 push below the BSB plans from its start (a few NLPs of up to ~30 s at load 6, measured)
+    "simulation": Kind("simulation", "bsb_explorer.simulation.cases:simulation_task", 300.0, 0,
+                       Store.put_simulation_run),
 }
 
 
@@ -430,6 +433,18 @@ class JobQueue:
         key = stable_hash({"chain": keys, "settings": self.store.settings(model)[0]})
         payload = {"model": model, "family": registry.get(model).module, "conditions": keys}
         return self.submit("chain", key, payload, model, **options)
+
+    def submit_simulation(self, condition: Any, velocity_scale: float | None, variant: str,
+                          **options: Any) -> tuple[dict, bool]:
+        """Queue one MuJoCo run (`simulation.cases.simulation_task`) with what it reads from the store:
+        the lifting trajectory it tracks, or the OP3 BSB its solve starts from."""
+        stored = None if condition.model == "reduced" else self.store.get_result(condition)
+        if stored is not None and condition.model == "op3":  # the decision vector is all a warm start reads
+            stored = {"warm_start": {"x": stored["warm_start"]["x"]}} if "warm_start" in stored else None
+        payload = {"model": condition.model, "condition": condition.key(), "velocity_scale": velocity_scale,
+                   "variant": variant, "stored": stored}
+        key = self.store.simulation_run_key(condition, velocity_scale, variant)
+        return self.submit("simulation", key, payload, condition.model, **options)
 
     def submit_sweep(self, model: str, fixed: dict, **options: Any) -> tuple[dict, bool]:
         """Queue a sweep over the object mass of the condition `fixed` (all but the mass)."""

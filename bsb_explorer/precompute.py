@@ -41,9 +41,16 @@ class Suite:
         return [dict(zip(names, values)) for values in itertools.product(*self.grid.values())]
 
 
+SIMULATION = "simulation"
+"""The validation sweeps' suite (`simulation.suite`): all its families, or one as simulation-<family>."""
+
+
 def suite_names() -> tuple[str, ...]:
-    """What `precompute(suite=...)` accepts: every registered family, or "all"."""
-    return (*registry.names(), "all")
+    """What `precompute(suite=...)` accepts: every registered family, "all", and the simulation suite
+    (whole or one of its families)."""
+    from .simulation.suite import FAMILIES
+
+    return (*registry.names(), "all", SIMULATION, *(f"{SIMULATION}-{f}" for f in FAMILIES))
 
 
 def _git(*args: str) -> str | None:
@@ -72,6 +79,8 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     cluster, then write MANIFEST.json beside it; returns the manifest."""
     if suite not in suite_names():
         raise ValueError(f"unknown suite {suite!r}; choose one of {', '.join(suite_names())}")
+    if suite.startswith(SIMULATION):
+        return _simulations(db, suite, workers, progress)
     families = list(registry.families()) if suite == "all" else [registry.get(suite)]
     chosen = [Suite(f.name, f.suite) for f in families if f.suite]
     db = Path(db) if db is not None else paths.shipped_db()
@@ -114,6 +123,39 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     manifest["size_bytes"] = db.stat().st_size
     (db.parent / paths.MANIFEST_NAME).write_bytes(orjson.dumps(manifest, option=orjson.OPT_INDENT_2))
     store.close()
+    return manifest
+
+
+def _simulations(db: str | Path | None, suite: str, workers: int | None, progress: bool) -> dict:
+    """Build the missing validation sweeps of `suite` into `db` (which holds the BSBs and lifting
+    trajectories they start from) and record what was built under "simulations" in its manifest."""
+    from .simulation import suite as simulation
+
+    families = simulation.FAMILIES if suite == SIMULATION else (suite.removeprefix(f"{SIMULATION}-"),)
+    db = Path(db) if db is not None else paths.shipped_db()
+    store = Store(db)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc="simulations", unit="condition", file=sys.stderr)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+
+    try:
+        built = simulation.build(store, families, workers or 1, update if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    counts = store.simulation_counts()
+    store.close()
+    manifest_path = db.parent / paths.MANIFEST_NAME
+    manifest = orjson.loads(manifest_path.read_bytes()) if manifest_path.exists() else {}
+    manifest["simulations"] = {"counts": counts, "built": datetime.now(UTC).isoformat(timespec="seconds"),
+                               "git_commit": _git("rev-parse", "HEAD"), "last_build": built}
+    manifest_path.write_bytes(orjson.dumps(manifest, option=orjson.OPT_INDENT_2))
     return manifest
 
 

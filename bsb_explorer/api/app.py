@@ -29,7 +29,7 @@ from fastapi_offline import FastAPIOffline
 from .. import paths, registry
 from ..jobs import JobQueue, make_executor
 from ..store import ModelUnavailable, Store
-from . import routes_bsb, routes_jobs
+from . import routes_bsb, routes_jobs, routes_simulations
 from .cache import ResponseCache
 from .deps import OrjsonResponse
 from .fast_reads import FastReads
@@ -148,6 +148,7 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
         if family.routes is not None:
             app.include_router(importlib.import_module(family.routes).router)
     app.include_router(routes_jobs.router)
+    app.include_router(routes_simulations.router)
     # The dashboard's viewer routes, where that module is part of the build.
     if importlib.util.find_spec(f"{__package__}.routes_viewer") is not None:
         from . import routes_viewer

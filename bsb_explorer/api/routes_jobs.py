@@ -42,6 +42,8 @@ def job_view(store: Store, job: dict, with_result: bool = True) -> dict:
             view["result"] = store.curve(job["model"], job["payload"]["condition"])
         elif job["kind"] == "solve":
             view["result"] = store.result_by_key(job["key"])
+        elif job["kind"] == "simulation":
+            view["result"] = store.simulation_run_by_key(job["key"])
     return view
 
 

@@ -200,6 +200,58 @@ SOLVE_EXAMPLES = {
 }
 
 
+# -- simulations (MuJoCo, issue 14) ---------------------------------------------------------------
+
+SIMULATED = ("reduced", "op3", "lifting")
+"""The families the MuJoCo simulation runs: a push of the reduced mechanism or the OP3, or the
+tracking of a lifting trajectory."""
+Variant = Literal["ideal", "servo"]
+VelocityScale = Annotated[float, Field(ge=0.0, le=3.0, allow_inf_nan=False,
+                                       description="k: the push as a multiple of the condition's BSB")]
+
+
+class SimulationsQuery(BaseModel):
+    """Stored validation rows of one model (and variant)."""
+
+    model_config = STRICT
+    model: Literal[SIMULATED]  # type: ignore[valid-type]
+    variant: Variant | None = None
+
+
+def _simulation_model(family: Family) -> type[BaseModel]:
+    """The request for one simulated run of `family`; a lifting task has no push (velocity_scale null)."""
+    scale = (type(None), None) if family.name == "lifting" else (VelocityScale, ...)
+    return create_model(f"{_title(family)}Simulation", __config__=BODY,
+                        __doc__=f"One MuJoCo run of the {family.name} model.",
+                        model=(Literal[family.name], ...), condition=(body_model(family.condition), ...),
+                        velocity_scale=scale, variant=(Variant, "ideal"))
+
+
+SIMULATIONS = {f.name: _simulation_model(f) for f in registry.families() if f.name in SIMULATED}
+SimulationRequest = Annotated[_union(list(SIMULATIONS.values())), Field(discriminator="model")]
+SIMULATION_EXAMPLES = {
+    "op3 push": {"summary": "an OP3 push of 0.9 x its BSB", "value": {
+        "model": "op3", "velocity_scale": 0.9, "variant": "ideal",
+        "condition": {"mass": 0.6, "hip_height": 0.19, "step_length": 0.0, "com_x": None, "direction": "forward",
+                      "masses": "paper"}}},
+    "reduced push": {"summary": "a reduced-model push of 1.2 x its BSB", "value": {
+        "model": "reduced", "velocity_scale": 1.2, "variant": "servo",
+        "condition": {"torque_scale": 1.0, "bos_scale": 1.0, "mass": 0.5, "direction": "forward"}}},
+    "lifting": {"summary": "a stored lifting trajectory tracked", "value": {
+        "model": "lifting", "velocity_scale": None, "variant": "ideal",
+        "condition": {"task": "release", "mass": 0.6, "constraint": "bsb"}}},
+}
+
+
+class SimulationRows(BaseModel):
+    """Stored validation rows: per condition and variant, its BSB, the largest balancing k (bisected,
+    `limit` to `limit_upper`) and every push (`pushes`: k, outcome, balanced, ...; a lifting row has
+    one run with k null)."""
+
+    model: str
+    rows: list[dict[str, Any]]
+
+
 # The secret a submitter holds for its jobs (as POST /api/solves returns it): URL-safe base64 text.
 OwnerSecret = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{16,64}$")]
 

@@ -48,7 +48,7 @@ def _margin_rows(prob, x, s, mass) -> list:
     actuated = [names.index(j) for j in op3.ACTUATED_JOINTS]
     tau = outs["tau"] / op3.TORQUE_LIMIT
     speed = ca.vertcat(*[outs["qd"][i, :] for i in actuated]) / op3.SPEED_LIMIT
-    weight = (op3_pose.stance_model(prob.masses)[0].mass + 1.0) * op3.GRAVITY  # the NLP's force scale
+    weight = (op3_pose.stance_model(prob.description)[0].mass + 1.0) * op3.GRAVITY  # the NLP's force scale
     half = (op3.SOLE_TOE - op3.SOLE_HEEL) / 2
     fn2, m2 = outs["force2"][1, :] / weight, outs["moment2"] / weight
     com_lo, com_hi = op3_bsb.final_com_range(prob.step_length)
@@ -78,7 +78,7 @@ def _rest_rows(prob, x):
 
 def _solver(prob) -> tuple[ca.Function, np.ndarray, np.ndarray]:
     """The margin NLP of a built BSB problem, with its row bounds (built once per process)."""
-    key = (prob.step_length, prob.masses)
+    key = (prob.step_length, prob.description)
     if key not in _SOLVERS:
         nlp = prob.nlp
         x, mass, s = nlp["x"], nlp["p"][0], ca.SX.sym("s")

@@ -61,23 +61,48 @@ def confusion(rows: Iterable[dict]) -> dict:
     return {**table, "pushes": total, "agreement": agree / total if total else None}
 
 
+def condition_rows(condition, variants: Iterable[str] = ("ideal",), warm: dict | None = None) -> list[dict]:
+    """One row per variant for a reduced or OP3 condition: its BSB solved once (the OP3's warm
+    started from `warm`, e.g. its stored result), each push's plan built once and simulated in every
+    variant (the plan does not depend on the variant)."""
+    from bsb_explorer.simulation import cases, reference, run
+
+    variants = tuple(variants)
+    if condition.model == "reduced":
+        from bsb_explorer.problems.reduced_bsb import reduced_problem
+
+        problem = reduced_problem()
+        mech = problem.mech
+        bsb = problem.solve(condition.torque_scale * mech.tau_ref, condition.bos_scale * mech.bos_ref, condition.mass,
+                            condition.direction)
+        failed = None if bsb.success else bsb.status
+        make_push = lambda k: reference.reduced_push(condition, k, bsb)  # noqa: E731
+    else:
+        from bsb_explorer.problems.op3_bsb import solve_op3
+
+        bsb = solve_op3(condition, warm=warm)
+        failed = None if bsb["success"] else bsb["status"]
+        make_push = lambda k: reference.op3_push(condition, k, bsb)  # noqa: E731
+    if failed is not None:
+        return [{"condition": condition.key(), "variant": v, "error": f"no BSB ({failed})"} for v in variants]
+    spec = cases.robot(condition)
+    pushes: dict[float, object] = {}
+
+    def simulate(variant: str, k: float) -> dict:
+        if k not in pushes:
+            pushes[k] = make_push(k)
+        return run.simulate_push(spec, pushes[k], variant)
+
+    return [{"condition": condition.key(), "variant": v, **largest_balancing(lambda k, v=v: simulate(v, k))}
+            for v in variants]
+
+
 # --- the reduced mechanism ---------------------------------------------------------------------------
 def _reduced_point(args: tuple) -> dict:
     from bsb_explorer.conditions import ReducedCondition
-    from bsb_explorer.problems.reduced_bsb import reduced_problem
-    from bsb_explorer.simulation import cases
 
     fields, variant = args
-    condition = ReducedCondition(**fields)
-    problem = reduced_problem()
-    mech = problem.mech
-    # once per condition: every push of it starts from this solution
-    bsb = problem.solve(condition.torque_scale * mech.tau_ref, condition.bos_scale * mech.bos_ref, condition.mass,
-                        condition.direction)
-    if not bsb.success:
-        return {"condition": condition.key(), "variant": variant, "error": f"no BSB ({bsb.status})"}
-    out = largest_balancing(lambda k: cases.simulate_reduced(condition, k, variant, bsb=bsb))
-    return {"condition": condition.key(), "variant": variant, **out}
+    return condition_rows(ReducedCondition(**fields), (variant,))[0]
 
 
 def reduced_conditions(mass_step: float = 0.25, direction: str = "forward") -> list[dict]:
@@ -141,16 +166,9 @@ def op3_conditions(hip_heights=OP3_HIP_HEIGHTS, masses=OP3_MASSES, step_lengths=
 
 def _op3_point(args: tuple) -> dict:
     from bsb_explorer.conditions import Op3Condition
-    from bsb_explorer.problems.op3_bsb import solve_op3
-    from bsb_explorer.simulation import cases
 
     fields, variant = args
-    condition = Op3Condition(**fields)
-    bsb = solve_op3(condition)  # once per condition: every push of it starts from this solution
-    if not bsb["success"]:
-        return {"condition": condition.key(), "variant": variant, "error": f"no BSB ({bsb['status']})"}
-    out = largest_balancing(lambda k: cases.simulate_op3(condition, k, variant, bsb=bsb))
-    return {"condition": condition.key(), "variant": variant, **out}
+    return condition_rows(Op3Condition(**fields), (variant,))[0]
 
 
 def validate_op3(variant: str = "ideal", conditions: list[dict] | None = None, workers: int = 1,

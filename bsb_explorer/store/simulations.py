@@ -1,6 +1,10 @@
-"""Validation rows of the MuJoCo simulation (issue 14): one per condition and variant, with the pushes
-and the largest balancing k (`simulation.validate`). The `simulations` table is made on first write,
-outside the schema versions, so files written before it (the shipped one) read unchanged."""
+"""The MuJoCo simulation's rows (issue 14), in two tables made on first write, outside the schema
+versions, so files written before them (the shipped one) read unchanged:
+- `simulations`: validation rows, one per condition and variant, with the pushes and the largest
+  balancing k (`simulation.validate`), or a lifting task's run (`validate.lift_row`);
+- `simulation_runs`: single simulated runs with their motion (`cases`; what a queued simulation
+  makes), keyed by condition, push scale, variant and the family's settings hash, the run as a
+  compressed blob of 4 significant digits (0.1 mm on the CoM height)."""
 
 from __future__ import annotations
 
@@ -10,7 +14,7 @@ from collections.abc import Callable, Iterable
 import orjson
 import sqlite_utils
 
-from .. import registry
+from .. import blobs, registry
 from ..conditions import stable_hash
 from .schema import dicts, dumps
 
@@ -54,3 +58,39 @@ class Simulations:
         for row in rows:
             row["pushes"] = orjson.loads(row["pushes"])
         return rows
+
+    def simulation_counts(self) -> dict[str, int]:
+        """Stored rows per "model/variant" under the current settings of each model."""
+        if "simulations" not in self.db.table_names():
+            return {}
+        rows = self.db.execute("SELECT model, variant, settings_hash, COUNT(*) FROM simulations "
+                               "GROUP BY model, variant, settings_hash").fetchall()
+        return {f"{m}/{v}": n for m, v, h, n in rows if h == self.settings(m)[1]}
+
+    def simulation_run_key(self, condition, velocity_scale: float | None, variant: str) -> str:
+        """The storage key of one simulated run (a lifting task's has no push scale)."""
+        k = None if velocity_scale is None else round(float(velocity_scale), 9)
+        return stable_hash({"condition": condition.key(), "settings": self.settings(condition.model)[1],
+                            "variant": variant, "k": k})
+
+    def put_simulation_run(self, run: dict) -> str:
+        """Store one simulated run (`cases.simulate_*`'s result, which names its condition); returns its key."""
+        condition = registry.parse_condition(run["condition"]["model"], run["condition"])
+        key = self.simulation_run_key(condition, run.get("velocity_scale"), run["variant"])
+        record = {"key": key, "model": condition.model, "settings_hash": self.settings(condition.model)[1],
+                  "variant": run["variant"], "velocity_scale": run.get("velocity_scale"), "outcome": run["outcome"],
+                  "blob": blobs.encode(dumps(blobs.significant(run, blobs.DEFAULT_DIGITS))),
+                  "created": time.time()}
+        with self._write() as db:
+            db["simulation_runs"].insert(record, pk="key", replace=True, alter=True)
+        return key
+
+    def simulation_run(self, condition, velocity_scale: float | None, variant: str) -> dict | None:
+        """The stored run of `condition` pushed with `velocity_scale` x BSB in `variant`, or None."""
+        return self.simulation_run_by_key(self.simulation_run_key(condition, velocity_scale, variant))
+
+    def simulation_run_by_key(self, key: str) -> dict | None:
+        if "simulation_runs" not in self.db.table_names():
+            return None
+        row = self.db.execute("SELECT blob FROM simulation_runs WHERE key = ?", [key]).fetchone()
+        return None if row is None else orjson.loads(blobs.decode(row[0], lambda ident: None))
