@@ -73,6 +73,8 @@ COLORS: dict[str, RGB] = {
     "op3_limb": (74, 80, 92),
     "op3_foot": (40, 44, 52),
 }
+GHOST_OPACITY = 0.25
+"""Opacity of the planned motion drawn behind a simulated one."""
 
 
 def op3_color(link: str) -> RGB:
@@ -93,6 +95,7 @@ class Body:
     position: np.ndarray
     wxyz: np.ndarray
     visible: np.ndarray | None = None  # (n,) bools where the body comes and goes (a released object)
+    opacity: float = 1.0  # below 1: the planned motion's ghost behind a simulated one
 
     @property
     def static(self) -> bool:
@@ -372,6 +375,53 @@ def _push(result: dict, com0: np.ndarray) -> np.ndarray | None:
     return np.stack([com0, com0 + PUSH_SCALE * plane_to_scene(np.array([float(v), 0.0]))])
 
 
+def _at(times: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Per time of `t`, the last sample of `times` at or before it (the first before they start)."""
+    return np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 1)
+
+
+def _in_plane(body: Body, base: np.ndarray) -> Body:
+    """`body` drawn on a planar root moved to `base` (n, 3: paper X, Y and pitch): the reduced
+    mechanism's support as the simulation moves it (its scene draws the support fixed)."""
+    turn = vtf.SO3.from_y_radians(-base[:, 2])  # paper pitch (counterclockwise about Z) turns scene x to z
+    shift = plane_to_scene(base[:, :2])
+    return replace(body, position=turn.apply(body.position) + shift, wxyz=(turn @ vtf.SO3(body.wxyz)).wxyz)
+
+
+def animation_from_simulation(result: dict, run: dict, urdf: str | Callable[[str], str] | None = None) -> Animation:
+    """A simulated run (`simulation.cases`: t, q, com from the push on) drawn by its family's scene,
+    with the stored solution it was planned from (`result`) as a ghost on the same clock (holding its
+    last frame after it ends) and the push's arrow from the CoM at the push (none for a lifting task). For a push
+    below the BSB the robot tracked a plan from its own start, which is not stored: the ghost is then
+    the BSB's boundary motion of the condition."""
+    t = np.asarray(run["t"], dtype=float)
+    n = t.size
+    names = list(run["joint_names"])
+    q = _rows(run["q"], n, len(names))
+    traj = {"t": t.tolist(), "joint_names": names, "q": q.tolist(), "com": run["com"], "contacts": []}
+    plan = animation_from_result(result, urdf)
+    if "object_mass" in (result.get("trajectory") or {}):  # a lifting task: the object leaves with the plan's
+        plan_mass = np.asarray(result["trajectory"]["object_mass"], dtype=float)
+        traj["object_mass"] = plan_mass[_at(plan.t, t)].tolist()
+    if result["model"] == "reduced":
+        traj["q"] = q[:, [names.index(j) for j in ReducedMechanism().joint_names]].tolist()
+    scene = registry.get(result["model"]).scene
+    bodies = resolve(scene)(result, traj, n, (lambda m: urdf(m) if callable(urdf) else urdf))[0]
+    if result["model"] == "reduced":
+        bodies = [_in_plane(b, q[:, :3]) for b in bodies]
+    com = plane_to_scene(_rows(run["com"], n, 2))
+    bodies.append(_sphere("com", com, 0.011, COLORS["com"]))
+    idx = _at(plan.t, t)
+    ghost = [replace(b, name=f"ghost/{b.name}", position=b.position[idx], wxyz=b.wxyz[idx], opacity=GHOST_OPACITY,
+                     visible=None if b.visible is None else b.visible[idx])
+             for b in plan.bodies if not b.name.startswith("cop/")]
+    k = run.get("velocity_scale")
+    push = None if k is None else _push({"velocity": run["initial_velocity"]}, com[0])
+    what = "lifting trajectory tracked" if k is None else f"push {k:g} x BSB"
+    title = f"{_title(result)} · simulated ({run['variant']}): {what} → **{run['outcome']}**"
+    return Animation(title, t, tuple(bodies + ghost), np.zeros((n, 0, 2, 3)), plan.bos, push)
+
+
 _TITLE_UNITS = {"mass": "kg", "hip_height": "m", "step_length": "m", "com_x": "m", "torque_scale": "x tau_ref",
                 "bos_scale": "x BoS_ref"}
 
@@ -473,7 +523,7 @@ class _View:
 
     def _add_body(self, body: Body) -> Any:
         scene, name = self.client.scene, f"/motion/{body.name}"
-        pose = {"position": body.position[0], "wxyz": body.wxyz[0]}
+        pose = {"position": body.position[0], "wxyz": body.wxyz[0], "opacity": body.opacity}
         if body.shape == "box":
             return scene.add_box(name, color=body.color, dimensions=body.size, **pose)
         if body.shape == "cylinder":
@@ -634,7 +684,9 @@ class Viewer:
         """Show `result`'s motion in the frames of view key `view`, playing it from the start (and in
         any frame that connects with that key later)."""
         anim = animation_from_result(result, self._urdf)
-        selected = {"model": result["model"], "condition": result["condition"]}
+        return self._present(anim, {"model": result["model"], "condition": result["condition"]}, view)
+
+    def _present(self, anim: Animation, selected: dict, view: str | None) -> Animation:
         with self._lock:
             self._chosen[view] = (anim, selected)
             self._chosen.move_to_end(view)
@@ -644,6 +696,14 @@ class Viewer:
             for v in self.views(view):
                 v.show(anim, selected)
         return anim
+
+    def show_simulation(self, result: dict, run: dict, view: str | None = None) -> Animation:
+        """Show a simulated run with its planned motion as a ghost (`animation_from_simulation`) in the
+        frames of view key `view`, as `show` does for a stored motion."""
+        anim = animation_from_simulation(result, run, self._urdf)
+        selected = {"model": result["model"], "condition": result["condition"], "simulation": {
+            "velocity_scale": run.get("velocity_scale"), "variant": run["variant"], "outcome": run["outcome"]}}
+        return self._present(anim, selected, view)
 
     def _play_loop(self) -> None:
         last = time.perf_counter()

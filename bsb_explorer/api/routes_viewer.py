@@ -14,7 +14,7 @@ from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from .deps import HINT, OrjsonResponse, StoreDep, query_openapi, read_query
-from .schemas import SOLVE_EXAMPLES, Missing, SingleSolve, ViewerQuery
+from .schemas import SIMULATION_EXAMPLES, SOLVE_EXAMPLES, Missing, SimulationRequest, SingleSolve, ViewerQuery
 
 router = APIRouter(prefix="/api/viewer", tags=["viewer"])
 
@@ -70,4 +70,26 @@ def select(body: Annotated[ViewerSelect, Body(openapi_examples={"reduced": SOLVE
         return OrjsonResponse({"detail": f"the stored solution has no motion to show ({result.get('status')})"},
                               status_code=409)
     viewer.show(result, view=query.view)
+    return OrjsonResponse(_state(viewer, query.view))
+
+
+@router.post("/simulation", response_model=ViewerState, summary="Show a stored simulated run beside its plan",
+             openapi_extra=query_openapi(ViewerQuery, VIEW_EXAMPLE), responses=NO_VIEWER)
+def select_simulation(body: Annotated[SimulationRequest, Body(openapi_examples=SIMULATION_EXAMPLES)],
+                      request: Request, store: StoreDep) -> Response:
+    """Play a stored MuJoCo run (POST /api/simulations makes one) in the page's view, with the stored
+    solution of its condition as a translucent ghost and an arrow for the push."""
+    query = read_query(request, ViewerQuery)
+    viewer = request.app.state.viewer
+    if viewer is None:
+        return _no_viewer()
+    run = store.simulation_run(body.condition, body.velocity_scale, body.variant)
+    if run is None:
+        return OrjsonResponse({"detail": "no stored run of this simulation", "hint": "POST /api/simulations "
+                               "queues it; show it once its job is done"}, status_code=404)
+    result = store.get_result(body.condition)
+    if result is None or not (result.get("trajectory") or {}).get("t"):
+        return OrjsonResponse({"detail": "no stored motion of this condition to draw as the plan", "hint": HINT},
+                              status_code=404)
+    viewer.show_simulation(result, run, view=query.view)
     return OrjsonResponse(_state(viewer, query.view))
