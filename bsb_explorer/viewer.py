@@ -551,6 +551,16 @@ class _View:
                 self._arrows.points = anim.arrows[i]
             self._time.value = round(float(anim.t[i] - anim.t[0]), 2)
 
+    def hold_at(self, seconds: float) -> None:
+        """Pause at `seconds` into the motion (clamped to it)."""
+        if self._anim is None:
+            return
+        self._playing.value = False
+        # just inside the end: a looping view wraps the end itself round to the start
+        end = float(np.nextafter(self._anim.t[-1] - self._anim.t[0], 0.0))
+        self._clock = min(max(seconds, 0.0), end)
+        self._draw_frame()
+
     def tick(self, seconds: float) -> None:
         """Advance the clock by `seconds` of wall time (at this view's speed) and draw."""
         if self._anim is None or not self._playing.value:
@@ -704,6 +714,13 @@ class Viewer:
         selected = {"model": result["model"], "condition": result["condition"], "simulation": {
             "velocity_scale": run.get("velocity_scale"), "variant": run["variant"], "outcome": run["outcome"]}}
         return self._present(anim, selected, view)
+
+    def hold_at(self, seconds: float, view: str | None = None) -> None:
+        """Pause the connected frames of view key `view` at `seconds` into their motion (the end when
+        it is shorter), e.g. to take a screenshot of how a simulated push ended."""
+        with self._lock:
+            for v in self.views(view):
+                v.hold_at(seconds)
 
     def _play_loop(self) -> None:
         last = time.perf_counter()

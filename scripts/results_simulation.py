@@ -1,8 +1,9 @@
-"""The MuJoCo validation tables of docs/RESULTS.md, printed as markdown from `bsb-explorer validate
---json` documents, and the simulated-limit-vs-BSB figure (docs/simulation_limits.png).
+"""The MuJoCo validation tables of docs/RESULTS.md, printed as markdown from the stored validation
+sweeps (`bsb-explorer precompute --suite simulation`, table `simulations`) or from `bsb-explorer
+validate --json` documents, and the simulated-limit-vs-BSB figure (docs/simulation_limits.png).
 
-Run: python scripts/results_simulation.py VALIDATE.json [VALIDATE.json ...] [--png docs/simulation_limits.png]
-Every number is read from the documents; nothing is computed here but counts and ratios.
+Run: python scripts/results_simulation.py [--db DB | VALIDATE.json ...] [--png docs/simulation_limits.png]
+Every number is read from the store or the documents; nothing is computed here but counts and ratios.
 """
 
 from __future__ import annotations
@@ -12,12 +13,57 @@ import json
 from pathlib import Path
 
 COLOURS = {("reduced", "ideal"): (31, 119, 180), ("reduced", "servo"): (255, 127, 14),
-           ("op3", "ideal"): (44, 160, 44), ("op3", "servo"): (214, 39, 40)}
+           ("op3", "ideal"): (44, 160, 44), ("op3", "servo"): (214, 39, 40),
+           ("basin", "ideal"): (148, 103, 189), ("basin", "servo"): (140, 86, 75)}
+
+
+def stored_documents(db: str | None) -> tuple[list[dict], list[dict]]:
+    """Validation documents per family (reduced, op3 grid, basin) and variant, as `validate --json`
+    prints them, from the stored rows; and the stored lifting rows."""
+    from bsb_explorer import paths
+    from bsb_explorer.simulation import validate
+    from bsb_explorer.store import Store
+
+    store = Store(paths.readable_db(db), readonly=True)
+    docs = []
+    for family, model in (("reduced", "reduced"), ("op3", "op3"), ("basin", "op3")):
+        for variant in ("ideal", "servo"):
+            rows = []
+            for r in store.simulations(model, variant):
+                if model == "op3" and (r["com_x"] is not None) != (family == "basin"):
+                    continue
+                condition = {"model": model, **{k: r[k] for k in r if k in ("torque_scale", "bos_scale", "mass",
+                                                                              "hip_height", "step_length", "com_x",
+                                                                              "direction")}}
+                row = {"condition": condition, "variant": variant}
+                if r["error"]:
+                    rows.append({**row, "error": r["error"]})
+                else:
+                    grid = r["pushes"][: len(validate.K_GRID)]
+                    rows.append({**row, "bsb_velocity": r["bsb_velocity"], "limit": r["limit"],
+                                 "limit_upper": r["limit_upper"], "grid": grid})
+            if rows:
+                docs.append({"model": family, "variant": variant, "rows": rows,
+                             "confusion": validate.confusion([r for r in rows if "grid" in r])})
+    return docs, store.simulations("lifting")
+
+
+def lifting_table(rows: list[dict]) -> str:
+    lines = ["| task | constraint | variant | CoM X velocity at T1 (m/s) | BSB bound there (m/s) | outcome |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        run = r["pushes"][0] if r["pushes"] else {}
+        bound = "-" if r["bsb_velocity"] is None else f"{r['bsb_velocity']:.3f}"
+        lines.append(f"| {r['task']} | {r['constraint']} | {r['variant']} | {run.get('initial_velocity', 0):+.3f} | "
+                     f"{bound} | {run.get('outcome', r['error'])} |")
+    return "\n".join(lines)
 
 
 def _condition(c: dict) -> str:
     if c["model"] == "reduced":
         return f"tau x{c['torque_scale']:g}, BoS x{c['bos_scale']:g}, {c['mass']:g} kg"
+    if c.get("com_x") is not None:
+        return f"{c['direction']}, CoM X {c['com_x']:+.3f} m, {c['mass']:g} kg"
     return f"sl {c['step_length']:g} m, hip {c['hip_height']:g} m, {c['mass']:g} kg"
 
 
@@ -79,11 +125,19 @@ def figure(docs: list[dict], path: Path, size: int = 640) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("documents", nargs="+")
+    parser.add_argument("documents", nargs="*", help="validate --json documents (default: the stored sweeps)")
+    parser.add_argument("--db", default=None, help="the store to read (default: yours or the shipped one)")
     parser.add_argument("--png", default=None)
     args = parser.parse_args()
-    docs = [json.loads(Path(p).read_text()) for p in args.documents]
+    lifting = []
+    if args.documents:
+        docs = [json.loads(Path(p).read_text()) for p in args.documents]
+    else:
+        docs, lifting = stored_documents(args.db)
     print(confusion_table(docs))
+    if lifting:
+        print()
+        print(lifting_table(lifting))
     for d in docs:
         print()
         print(limits_table(d))

@@ -91,20 +91,21 @@ def simulate_condition(job: tuple[dict, dict | None]) -> list[dict]:
 def build(store, families: tuple[str, ...] = FAMILIES, workers: int = 1,
           progress: Callable[[int, int], None] | None = None) -> dict:
     """Simulate every missing condition of `families` into `store` (rows written as each condition
-    finishes); returns the counts and the wall time per family."""
+    finishes); returns the counts, the wall time and the workers' wall and CPU seconds per family."""
     started = time.perf_counter()
     jobs, family_of = [], []
     for family in families:
         for key in _missing(store, conditions(family)):
             jobs.append((key, _stored(store, key)))
             family_of.append(family)
-    seconds = dict.fromkeys(families, 0.0)
+    seconds, cpu_seconds = dict.fromkeys(families, 0.0), dict.fromkeys(families, 0.0)
     done = 0
 
-    def keep(i: int, rows: list[dict], elapsed: float) -> None:
+    def keep(i: int, rows: list[dict], elapsed: float, cpu: float) -> None:
         nonlocal done
         store.put_simulations(rows)
         seconds[family_of[i]] += elapsed
+        cpu_seconds[family_of[i]] += cpu
         done += 1
         if progress:
             progress(done, len(jobs))
@@ -118,13 +119,15 @@ def build(store, families: tuple[str, ...] = FAMILIES, workers: int = 1,
         for i, job in enumerate(jobs):
             keep(i, *_timed(job))
     return {"families": list(families), "conditions": len(jobs), "wall_s": round(time.perf_counter() - started, 1),
-            "worker_s": {f: round(s, 1) for f, s in seconds.items()}}
+            "worker_s": {f: round(s, 1) for f, s in seconds.items()},
+            "worker_cpu_s": {f: round(s, 1) for f, s in cpu_seconds.items()}}
 
 
-def _timed(job) -> tuple[list[dict], float]:
-    start = time.perf_counter()
+def _timed(job) -> tuple[list[dict], float, float]:
+    """The job's rows, its wall time and its CPU time (on a shared machine the two differ widely)."""
+    start, cpu = time.perf_counter(), time.process_time()
     rows = simulate_condition(job)
-    return rows, time.perf_counter() - start
+    return rows, time.perf_counter() - start, time.process_time() - cpu
 
 
 def _stored(store, key: dict) -> dict | None:

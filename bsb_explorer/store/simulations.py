@@ -16,7 +16,11 @@ import sqlite_utils
 
 from .. import blobs, registry
 from ..conditions import stable_hash
-from .schema import dicts, dumps
+from .schema import condition_columns, dicts, dumps
+
+RUN_COLUMNS = {"key": str, "model": str, "settings_hash": str, "variant": str}
+"""Columns both tables key on; each declares its own, typed, so a first row's null (a lifting task's
+limit, a basin's com_x) does not give a column TEXT affinity, which would turn later numbers into text."""
 
 
 class Simulations:
@@ -43,6 +47,9 @@ class Simulations:
                 "created": time.time(),
             })
         with self._write() as db:
+            db["simulations"].create({**RUN_COLUMNS, **condition_columns(), "bsb_velocity": float, "limit": float,
+                                      "limit_upper": float, "error": str, "pushes": str, "created": float},
+                                     pk="key", if_not_exists=True)
             db["simulations"].insert_all(records, pk="key", replace=True, alter=True)
         return len(records)
 
@@ -82,6 +89,8 @@ class Simulations:
                   "blob": blobs.encode(dumps(blobs.significant(run, blobs.DEFAULT_DIGITS))),
                   "created": time.time()}
         with self._write() as db:
+            db["simulation_runs"].create({**RUN_COLUMNS, "velocity_scale": float, "outcome": str, "blob": bytes,
+                                          "created": float}, pk="key", if_not_exists=True)
             db["simulation_runs"].insert(record, pk="key", replace=True, alter=True)
         return key
 
