@@ -233,7 +233,7 @@ SIMULATION_EXAMPLES = {
     "op3 push": {"summary": "an OP3 push of 0.9 x its BSB", "value": {
         "model": "op3", "velocity_scale": 0.9, "variant": "ideal",
         "condition": {"mass": 0.6, "hip_height": 0.19, "step_length": 0.0, "com_x": None, "direction": "forward",
-                      "masses": "paper"}}},
+                      "description": "paper"}}},
     "reduced push": {"summary": "a reduced-model push of 1.2 x its BSB", "value": {
         "model": "reduced", "velocity_scale": 1.2, "variant": "servo",
         "condition": {"torque_scale": 1.0, "bos_scale": 1.0, "mass": 0.5, "direction": "forward"}}},
