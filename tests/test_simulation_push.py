@@ -83,3 +83,23 @@ def test_cli_simulate_json(capsys):
 def test_cli_simulate_rejects_a_bad_scale(capsys):
     assert main(["simulate", "reduced", "--velocity-scale", "-1"]) == 2
     assert "--velocity-scale" in capsys.readouterr().err
+
+
+def test_op3_plan_below_the_bsb_ends_at_rest_inside_its_limits(op3_bsb):
+    from bsb_explorer.models import op3, op3_pose
+    from bsb_explorer.problems import op3_bsb as nlp
+    from bsb_explorer.simulation import op3_margin
+
+    prob = nlp.problem(OP3.step_length, OP3.description)
+    start = nlp.evaluate(prob, op3_bsb["warm_start"]["x"], OP3.mass, np.zeros(1))
+    names = list(op3.JOINT_NAMES)
+    rates = 0.8 * start["qd"][0][[names.index(g[0]) for g in op3_pose.FREE_COORDINATES]]
+    z0 = np.asarray(op3_bsb["warm_start"]["x"][:: prob.spline.n_ctrl][: prob.nz])
+    feasible = nlp.solve_op3(OP3, warm=op3_bsb, initial_rates=rates)
+    x, margin = op3_margin.widest_margin_x(prob, z0, rates, np.asarray(feasible["warm_start"]["x"]), OP3.mass)
+    plan = nlp.evaluate(prob, x, OP3.mass, np.linspace(0.0, prob.spline.duration, 41))
+    assert margin > 0.05
+    assert np.allclose(plan["qd"][0], 0.8 * start["qd"][0], atol=1e-6)  # it starts with the push
+    assert np.abs(plan["qd"][-1]).max() < 1e-6  # and ends at rest, every joint (not only the CoM)
+    cop = plan["moment1"][:, 0] / plan["force1"][:, 1]
+    assert np.abs(cop).max() <= (1 - margin) * op3.SOLE_TOE + 1e-4

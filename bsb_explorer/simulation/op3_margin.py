@@ -34,14 +34,14 @@ where the push leaves little room, still iterated after 150 iterations (280 s) a
 FEASIBLE = 1e-6
 """Largest row or bound violation of a kept iterate (rows are scaled to the weight and the limits)."""
 
-_SOLVERS: dict[tuple[float, str], tuple[ca.Function, np.ndarray, np.ndarray]] = {}
+_SOLVERS: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
+"""Margin solvers by the id of their BSB problem (`op3_bsb.problem` keeps every one for the process)."""
 
 
 def _margin_rows(prob, x, s, mass) -> list:
     """Rows that are >= 0 when every bounded quantity keeps the margin s."""
-    n, nz, na, samples = prob.spline.n_ctrl, prob.nz, len(formulation.ALPHAS), len(prob.times)
-    alphas = ca.reshape(x[n * nz: n * nz + na * samples], na, samples)
-    lifted = ca.reshape(x[n * nz + na * samples:], 3 * nz, samples)
+    nz, samples = prob.nz, len(prob.times)
+    alphas, lifted = _alphas(prob, x), _lifted(prob, x)
     outs = dict(zip(prob.instant.name_out(),
                     prob.instant.map(samples)(lifted[:nz, :], lifted[nz:2 * nz, :], lifted[2 * nz:, :], alphas, mass)))
     names = list(op3.JOINT_NAMES)
@@ -66,19 +66,33 @@ def _margin_rows(prob, x, s, mass) -> list:
     return rows
 
 
+def _lifted(prob, x):
+    """The lifted coordinates, rates and accelerations at the samples (3 nz x samples): the last
+    block of the decision vector (`problems.op3_bsb`)."""
+    samples = len(prob.times)
+    return ca.reshape(x[x.numel() - 3 * prob.nz * samples:], 3 * prob.nz, samples)
+
+
+def _alphas(prob, x):
+    """The contact split at the samples (3 x samples), whether the NLP holds it per sample or as
+    control points of the joints' spline (then evaluated at the samples)."""
+    n, nz, na, samples = prob.spline.n_ctrl, prob.nz, len(formulation.ALPHAS), len(prob.times)
+    columns = (x.numel() - n * nz - 3 * nz * samples) // na
+    block = ca.reshape(x[n * nz: n * nz + na * columns], na, columns)
+    return block if columns == samples else ca.mtimes(block, ca.DM(prob.spline.basis(prob.times, 0).T))
+
+
 def _rest_rows(prob, x):
     """Rates and accelerations of every free coordinate at T (rows = 0): the robot at rest at the end.
     The BSB's own end (eq. 15) stills only the CoM; its solutions end with joints still turning
     (measured: the knees at 1.6 rad/s, 28 rad/s^2 in a k = 0.8 plan), and a servo that then holds
     the final pose stops them at once, which tipped the simulated feet 0.2 s after every such plan."""
-    n, nz, samples = prob.spline.n_ctrl, prob.nz, len(prob.times)
-    lifted = ca.reshape(x[n * nz + len(formulation.ALPHAS) * samples:], 3 * nz, samples)
-    return lifted[nz:, samples - 1]
+    return _lifted(prob, x)[prob.nz:, len(prob.times) - 1]
 
 
 def _solver(prob) -> tuple[ca.Function, np.ndarray, np.ndarray]:
     """The margin NLP of a built BSB problem, with its row bounds (built once per process)."""
-    key = (prob.step_length, prob.description)
+    key = id(prob)
     if key not in _SOLVERS:
         nlp = prob.nlp
         x, mass, s = nlp["x"], nlp["p"][0], ca.SX.sym("s")
