@@ -3,6 +3,10 @@ core), for both models and variants, and the time of the plans a push needs. CPU
 beside wall time because the machine may be shared (pin the process to one core: taskset -c 0).
 
 Run: taskset -c 0 python benchmarks/simulation.py [--repeats N]   (prints the figures recorded in docs/BENCHMARKS.md)
+     python benchmarks/simulation.py --suite simulation[-FAMILY] [--workers 2]
+         (the precomputed validation sweeps built into a copy of the shipped database: wall time, and
+         the workers' wall and CPU seconds per family, which on a shared machine tell what a quiet one
+         would take)
 """
 
 from __future__ import annotations
@@ -38,10 +42,36 @@ def _timed(fn, *args):
     return push, time.perf_counter() - start
 
 
+def suite_build(suite: str, workers: int) -> None:
+    """Build `suite` into a copy of the shipped database and print its timings."""
+    import tempfile
+    from pathlib import Path
+
+    from bsb_explorer import paths
+    from bsb_explorer.precompute import precompute
+    from bsb_explorer.store import copy_database
+
+    with tempfile.TemporaryDirectory() as tmp:
+        db = Path(tmp) / "bsb.sqlite"
+        copy_database(paths.shipped_db(), db)
+        start = time.perf_counter()
+        built = precompute(db, suite=suite, workers=workers, progress=False)["simulations"]["last_build"]
+        wall = time.perf_counter() - start
+    print(f"{suite}: {built['conditions']} conditions, wall {wall:.0f} s with {workers} workers")
+    for family, seconds in built["worker_s"].items():
+        print(f"  {family:<8} workers' wall {seconds:7.0f} s, CPU {built['worker_cpu_s'][family]:7.0f} s")
+    cpu = sum(built["worker_cpu_s"].values())
+    print(f"  total CPU {cpu:.0f} s: {cpu / workers / 60:.1f} min on {workers} idle cores")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--suite", help="time the build of this precompute suite instead (simulation[-family])")
+    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
+    if args.suite:
+        return suite_build(args.suite, args.workers)
     for name, (spec, by_k) in pushes().items():
         for k, (push, plan_s) in by_k.items():
             for variant in ("ideal", "servo"):
