@@ -22,10 +22,11 @@ from bsb_explorer.problems import op3_bsb
 from bsb_explorer.problems import op3_formulation as formulation
 from bsb_explorer.problems.op3_settings import IPOPT
 
-MARGIN_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 3, "max_iter": 150, "max_wall_time": 4.0,
+MARGIN_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 3, "max_iter": 150, "max_cpu_time": 4.0,
                 "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8, "slack_bound_frac": 1e-8,
                 "mu_init": 1e-4}
-"""Looser than the BSB's own tolerances, and a time limit: the margin need not be optimal, the plan
+"""Looser than the BSB's own tolerances, and a CPU-time limit (CPU, not wall: on a loaded machine a
+wall limit would cut the same solve at different iterates): the margin need not be optimal, the plan
 only feasible with a wide one, so the last iterate is kept if it is feasible (`FEASIBLE`). The start is
 a feasible plan, so IPOPT is told not to push it off its bounds (its default push put the first
 iterate 73 N or rad/s^2 out of feasibility, measured, and the solve took 27 iterations of 0.4 s to come
