@@ -42,10 +42,12 @@ def stored_documents(db: str | None) -> tuple[list[dict], list[dict]]:
                     grid = r["pushes"][: len(validate.K_GRID)]
                     rows.append({**row, "bsb_velocity": r["bsb_velocity"], "limit": r["limit"],
                                  "limit_upper": r["limit_upper"], "grid": grid})
+            rows.sort(key=lambda r: [(v is None, v) for k, v in r["condition"].items() if k != "model"])
             if rows:
                 docs.append({"model": family, "variant": variant, "rows": rows,
                              "confusion": validate.confusion([r for r in rows if "grid" in r])})
-    return docs, store.simulations("lifting")
+    lifting = sorted(store.simulations("lifting"), key=lambda r: (r["task"], r["constraint"], r["variant"]))
+    return docs, lifting
 
 
 def lifting_table(rows: list[dict]) -> str:

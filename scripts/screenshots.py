@@ -91,22 +91,37 @@ def simulation_pair(browser, live, db: Path, out: Path) -> None:
         ws = f"ws://127.0.0.1:{live.viewer.port}/view/{key}"
         frames.append((key, f"{live.viewer.url}/?websocket={quote(ws, safe='')}", f"{k:g} x BSB: {run['outcome']}"))
     store.close()
-    page = browser.new_page(viewport={"width": 1400, "height": 620})
-    cells = "".join(f'<figure><iframe src="{url}"></iframe><figcaption>{caption}</figcaption></figure>'
-                    for _, url, caption in frames)
-    page.set_content("<style>body{margin:0;display:flex;gap:8px;font:16px sans-serif}figure{margin:0}"
-                     "iframe{width:692px;height:580px;border:0}figcaption{text-align:center}</style>" + cells)
-    for i in range(len(frames)):
-        page.frame_locator("iframe").nth(i).locator("canvas").first.wait_for(timeout=60_000)
-    time.sleep(2.0)
-    for key, _, _ in frames:
+    # each view opened as a page of its own (the viewer answers only pages of its allowed origins),
+    # then the two shots put side by side
+    shots = []
+    for key, url, caption in frames:
+        page = browser.new_page(viewport={"width": 692, "height": 580})
+        page.goto(url)
+        page.locator("canvas").first.wait_for(timeout=60_000)
+        time.sleep(2.0)
         live.viewer.hold_at(PAIR_AT, key)
-    for i in range(len(frames)):  # viser's software-WebGL notice is not for the docs
-        notice = page.frame_locator("iframe").nth(i).locator(".mantine-Notification-closeButton")
-        for j in range(notice.count()):
-            notice.nth(j).click()
-    time.sleep(1.5)
-    page.screenshot(path=out)
+        time.sleep(1.5)
+        shots.append((page.screenshot(), caption))
+        page.close()
+    _side_by_side(shots, out)
+
+
+def _side_by_side(shots: list[tuple[bytes, str]], out: Path) -> None:
+    """PNG shots next to each other, each with its caption underneath."""
+    import io
+
+    from PIL import Image, ImageDraw
+
+    images = [Image.open(io.BytesIO(png)).convert("RGB") for png, _ in shots]
+    gap, caption = 8, 36
+    width = sum(im.width for im in images) + gap * (len(images) - 1)
+    sheet = Image.new("RGB", (width, max(im.height for im in images) + caption), "white")
+    draw, x = ImageDraw.Draw(sheet), 0
+    for im, (_, text) in zip(images, shots):
+        sheet.paste(im, (x, 0))
+        draw.text((x + im.width // 2 - 4 * len(text), im.height + 10), text, fill="black")
+        x += im.width + gap
+    sheet.save(out)
 
 
 if __name__ == "__main__":
