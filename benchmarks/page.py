@@ -1,9 +1,12 @@
 """Speed of the page in a real browser (headless Debian Chromium) against the real app on loopback:
-the first render of every panel with warm caches, and a slider update drawn from stored data (the
-panels in view; those out of sight catch up once the slider rests, timed as well).
-Targets (docs/BENCHMARKS.md): first render <= 1.5 s, slider update <= 100 ms.
+the first render of every panel with warm caches, a slider update drawn from stored data (the
+panels in view; those out of sight catch up once the slider rests, timed as well), a torque limit
+that is not stored from slider release to its curve drawn (queued, solved by the job queue's worker,
+drawn), and an OP3 point: its motion shown in the 3D view after a click, and one not stored solved.
+Targets (docs/BENCHMARKS.md): first render <= 1.5 s, slider update <= 100 ms, new reduced curve
+<= 2 s after release, OP3 point <= 3 s.
 
-Run: python benchmarks/page.py [--repeats 5] [--moves 30]
+Run: python benchmarks/page.py [--repeats 5] [--moves 30] [--new-curves 4]
 """
 
 from __future__ import annotations
@@ -11,8 +14,10 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
+import time
 from pathlib import Path
 
+import httpx
 import numpy as np
 
 from bsb_explorer import livepage
@@ -60,6 +65,43 @@ FIRST_RENDER = f"""async () => {{
 }}"""
 
 
+# A torque limit the store lacks, from the slider's release (input and change events, as a mouse
+# gives) to its curve drawn on Fig. 4 and painted. The sweep is queued, solved and stored on the way.
+RELEASE_TO_CURVE = f"""async (value) => {{
+  const el = document.getElementById('torque_scale');
+  const label = Number(value).toFixed(2) + '·τ';
+  const t0 = performance.now();
+  el.value = value;
+  el.dispatchEvent(new Event('input', {{ bubbles: true }}));
+  el.dispatchEvent(new Event('change', {{ bubbles: true }}));
+  // When this page's job for it is done (polled): the rest is the page's own wait and drawing.
+  let solved = null;
+  const poll = setInterval(() => {{
+    if ([...document.querySelectorAll('#jobs li')].some((li) => li.dataset.state === 'done'
+        && li.textContent.includes(label.slice(0, 4)))) {{ solved = performance.now() - t0; clearInterval(poll); }}
+  }}, 10);
+  await new Promise((drawn) => {{
+    const seen = () => {{
+      if (!document.getElementById('fig4_torque').data.some((t) => (t.name || '').startsWith(label))) return;
+      document.removeEventListener('bsb:rendered', seen);
+      drawn();
+    }};
+    document.addEventListener('bsb:rendered', seen);
+  }});
+  await ({PAINTED})();
+  clearInterval(poll);
+  return [performance.now() - t0, solved];
+}}"""
+
+# An OP3 point's motion shown in the page's 3D view: the selection a click on Figs. 6-8 makes, until
+# the viewer answers with the animation built (the frame then plays it).
+OP3_SELECT = """async (condition) => {
+  const t0 = performance.now();
+  await bsb.selectMotion('op3', condition);
+  return performance.now() - t0;
+}"""
+
+
 def describe(name: str, values: list[float], unit: str = "ms") -> None:
     v = np.asarray(values)
     print(f"{name:<46} n={v.size:3d}  median {np.median(v):7.1f} {unit}  p90 {np.percentile(v, 90):7.1f} {unit}"
@@ -94,16 +136,52 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="warm reloads timed")
     parser.add_argument("--moves", type=int, default=30, help="slider moves timed per slider")
+    parser.add_argument("--new-curves", type=int, default=4, help="torque limits not stored, timed release to curve")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         db = livepage.working_db(Path(tmp) / "bsb.sqlite")
-        with livepage.live_server(db, workers=0) as live, livepage.chromium() as browser:
+        # One worker, as `bsb-explorer serve` runs by default: it solves what the page queues.
+        with livepage.live_server(db, workers=1) as live, livepage.chromium() as browser:
             # Headless Chromium draws the 3D view with SwiftShader, on the CPU the charts use too, so the
             # page is timed with the view and without it (a GPU takes that load off in a real browser).
             for label, query in (("3D view on", ""), ("3D view off", "?show_viewer=0")):
                 # The machine may be shared: the load average tells how far the figures can be compared.
                 print(f"-- {label}, load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
                 measure(browser, live.url + "/" + query, args.repeats, args.moves, viewer=not query)
+            print("-- solves, load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
+            solves(browser, live.url, args.new_curves)
+
+
+def solves(browser, url: str, n: int) -> None:
+    """New reduced curves from slider release, and OP3 points (a stored one shown, one solved)."""
+    page, errors = livepage.open_page(browser, url + "/?mass=0.6")
+    # Torque limits between the stored 0.1 grid (1.15, 1.25, ...): each one a sweep not stored.
+    values = [round(1.15 + 0.1 * i, 2) for i in range(n)]
+    timed = [page.evaluate(RELEASE_TO_CURVE, str(v)) for v in values]
+    describe("new reduced curve, slider release to drawn", [t for t, _ in timed])
+    describe("  of which queued to its job done (solve, poll)", [s for _, s in timed if s is not None])
+    stored = [{"model": "op3", "mass": m, "hip_height": 0.19, "step_length": 0.0, "direction": "forward",
+               "description": "paper"} for m in (0.3, 0.7, 1.1, 1.4)]
+    page.evaluate(OP3_SELECT, stored[0])  # the viewer's first OP3 motion loads the model
+    describe("OP3 point, click to its motion in the 3D view", [page.evaluate(OP3_SELECT, c) for c in stored[1:]])
+    describe("OP3 point not stored, queued to solved (one NLP)", [op3_solve(url, x) for x in (0.0131, 0.0217)], "s")
+    if errors:
+        print("console errors:", *errors, sep="\n  ")
+    page.close()
+
+
+def op3_solve(url: str, com_x: float) -> float:
+    """Seconds from queueing one OP3 point the store lacks (an initial CoM X off the basin's samples,
+    as Fig. 9's basins on demand ask) to its result stored."""
+    condition = {"mass": 0.6, "hip_height": 0.19, "step_length": 0.0, "com_x": com_x, "direction": "forward",
+                 "description": "paper"}
+    t0 = time.perf_counter()
+    job = httpx.post(url + "/api/solves", json={"model": "op3", "condition": condition}).json()
+    while job["state"] in ("queued", "running"):
+        time.sleep(0.05)
+        job = httpx.get(f"{url}/api/solves/{job['id']}").json()
+    assert job["state"] == "done", job
+    return time.perf_counter() - t0
 
 
 def measure(browser, url: str, repeats: int, moves: int, viewer: bool) -> None:

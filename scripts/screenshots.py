@@ -1,9 +1,11 @@
 """Screenshots of the page for the docs, made by script: the real app and viewer on a copy of the
-shipped database, driven by headless Debian Chromium at 1400x900.
+shipped database, driven by headless Debian Chromium (1400x900 unless said).
 
 Run: python scripts/screenshots.py [--out docs] [--simulation-only]
 Writes page.png (the first screen), page_full.png (the whole page), viewer.png (the 3D view),
-op3_figures.png and lifting_figures.png (the OP3 and lifting panels, for docs/RESULTS.md), and
+op3_figures.png and lifting_figures.png (the OP3 and lifting panels, for docs/RESULTS.md), the
+teaching views: lesson.png (a lesson step), compare.png (a pinned condition beside the current one,
+with both 3D views), projector.png (the high-contrast theme) and phone.png (390x844), and
 simulation_pair.png: the 3D view of two simulated pushes of the OP3 side by side, a recovery (0.8 x
 its BSB) and a fall (1.2 x), each with its planned motion as a ghost, held near the end of the run.
 """
@@ -23,6 +25,14 @@ from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
+SHOTS = ("page.png", "page_full.png", "viewer.png", "op3_figures.png", "lifting_figures.png", "lesson.png",
+         "compare.png", "projector.png", "phone.png", "simulation_pair.png")
+
+
+def settle_view(page, frame: str = "#viewer_frame", seconds: float = 3.0) -> None:
+    """Wait for a 3D view's canvas and its first frames (the view fades its scene in)."""
+    page.frame_locator(frame).locator("canvas").first.wait_for(timeout=30_000)
+    time.sleep(seconds)
 
 
 def main() -> None:
@@ -39,28 +49,52 @@ def main() -> None:
                 print(args.out / "simulation_pair.png")
                 return
             page, errors = livepage.open_page(browser, live.url + "/?mass=1.5&overlay_lipm=1")
-            frame = page.frame_locator("#viewer_frame")
-            frame.locator("canvas").first.wait_for(timeout=20_000)
-            # Headless Chromium renders WebGL in software, and viser says so in a notice: not for the docs.
-            notice = frame.locator(".mantine-Notification-closeButton")
-            time.sleep(2.0)
-            for i in range(notice.count()):
-                notice.nth(i).click()
-            time.sleep(1.0)
+            settle_view(page)
             page.screenshot(path=args.out / "page.png")
             page.screenshot(path=args.out / "page_full.png", full_page=True)
             page.locator("#viewer_panel").screenshot(path=args.out / "viewer.png")
+            page.close()
             # The paper's OP3 and lifting figures as the page draws them from the shipped results, for
             # docs/RESULTS.md: at 0.6 kg, whose basin is stored beside the unloaded one, without the
             # sticky top bar that would cover the top of a panel scrolled into view.
-            figures, more_errors = livepage.open_page(browser, live.url + "/?mass=0.6&show_viewer=0")
-            errors += more_errors
+            figures, more = livepage.open_page(browser, live.url + "/?mass=0.6&show_viewer=0")
+            errors += more
             figures.add_style_tag(content=".topbar { position: static !important; }")
             figures.locator("#op3_grid").screenshot(path=args.out / "op3_figures.png")
             figures.locator("#lifting_grid").screenshot(path=args.out / "lifting_figures.png")
+            figures.close()
+            # A lesson step: the torque-limited one, its notes on the charts and its words.
+            lesson, more = livepage.open_page(browser, live.url + "/?show_viewer=0#lesson=3")
+            errors += more
+            lesson.wait_for_function("document.getElementById('lesson').dataset.drawn === '3'")
+            lesson.evaluate("window.scrollTo(0, 0)")
+            lesson.screenshot(path=args.out / "lesson.png")
+            lesson.close()
+            # Compare: the paper's reference condition pinned, half the torque limit beside it.
+            # A taller window, so both 3D views are on screen (Chromium does not paint a frame out of sight).
+            compare = browser.new_page(viewport={"width": 1400, "height": 1300})
+            compare.goto(live.url + "/?mass=0.6")
+            compare.wait_for_function("document.body.dataset.ready === '1'", timeout=30_000)
+            compare.click("#compare")
+            compare.evaluate("document.getElementById('torque_scale').value = '0.5';"
+                             "document.getElementById('torque_scale').dispatchEvent(new Event('change'));")
+            compare.wait_for_function("document.getElementById('fig4_torque').data"
+                                      ".some((t) => (t.name || '').startsWith('pinned'))")
+            settle_view(compare, "#viewer_frame_pin", 12.0)
+            compare.evaluate("window.scrollTo(0, 0)")
+            compare.screenshot(path=args.out / "compare.png")
+            compare.close()
+            projector, more = livepage.open_page(browser, live.url + "/?projector=1&show_viewer=0")
+            errors += more
+            projector.screenshot(path=args.out / "projector.png")
+            projector.close()
+            phone = browser.new_page(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True)
+            phone.goto(live.url + "/?show_viewer=0#lesson=2")
+            phone.wait_for_function("document.getElementById('lesson').dataset.drawn === '2'", timeout=30_000)
+            phone.screenshot(path=args.out / "phone.png")
+            phone.close()
             simulation_pair(browser, live, db, args.out / "simulation_pair.png")
-            for name in ("page.png", "page_full.png", "viewer.png", "op3_figures.png", "lifting_figures.png",
-                         "simulation_pair.png"):
+            for name in SHOTS:
                 print(args.out / name)
             if errors:
                 raise SystemExit("console errors: " + "; ".join(errors))

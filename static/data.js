@@ -8,7 +8,9 @@ import { round, sameValue } from "./util.js";
 const PAPER_TORQUE_SCALES = [0.2, 0.3, 0.5, 1, 2];
 const PAPER_BOS_SCALES = [0.5, 1, 2];
 
-export const data = { version: 0 };
+/* What was stored since the page loaded, by section (a panel's `section`): a new reduced sweep redraws
+ * the reduced panels only, a basin's new point the OP3 ones. */
+export const data = { version: { show_reduced: 0, show_op3: 0, show_lifting: 0 } };
 
 function reducedCurve(ts, bs, dir) {
   if (!catalogue.reduced.has(reducedKey(ts, bs, dir))) return Promise.resolve(null);

@@ -86,9 +86,11 @@ export function exportImage(gd, format) {
     width: gd._fullLayout.width, height: gd._fullLayout.height });
 }
 
+let config = null;
 /** The plotly config of panel charts: PNG and SVG buttons named after the condition replace plotly's
- * own image button (whose file is always newplot.png). */
-export const exportConfig = () => ({
+ * own image button (whose file is always newplot.png). One object for every draw: Plotly.react
+ * replots a chart from scratch when its config changes. */
+export const exportConfig = () => (config ??= {
   modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d", "toImage"],
   modeBarButtonsToAdd: ["png", "svg"].map((format) => ({
     name: `download_${format}`, title: `Download this chart as ${format.toUpperCase()}`,

@@ -6,6 +6,7 @@ import { scaleLabel } from "./figures.js";
 import { $, round } from "./util.js";
 
 const jobs = new Map(); // id -> job row
+const POLL_MS = 150;
 
 /* What the page does when a job moves (`progress`), when its results are stored (`stored`), when a
  * point of a queued basin lands (`basin`) and on failures (`error`): main.js owns the redraw these
@@ -39,7 +40,9 @@ export async function queueIfMissing() {
 async function pollJob(id) {
   const job = jobs.get(id);
   while (job.state === "queued" || job.state === "running") {
-    await new Promise((r) => setTimeout(r, 400));
+    // A reduced sweep takes about a second on a warm worker: a short poll keeps the wait for its curve
+    // to what the solve takes.
+    await new Promise((r) => setTimeout(r, POLL_MS));
     const row = await getJSON(`/api/solves/${id}`, {}, { fresh: true }).catch(() => null);
     if (!row) continue;
     Object.assign(job, { state: row.state, progress: row.progress ?? 0, error: row.error });

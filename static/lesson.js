@@ -177,7 +177,9 @@ export async function goTo(i, update) {
   for (const id of step.focus) $(id).closest(".panel").classList.add("lesson-focus");
   await update(true);
   if (STEPS[lesson.step] !== step) return; // a later step was asked for meanwhile
-  $(step.scroll ?? step.focus[0]).scrollIntoView({ block: step.scroll ? "start" : "center" });
+  // On a phone the lesson is a sheet along the bottom: the chart goes to the top, above it.
+  const phone = matchMedia("(max-width: 600px)").matches;
+  $(step.scroll ?? step.focus[0]).scrollIntoView({ block: step.scroll || phone ? "start" : "center" });
   $("lesson").dataset.drawn = String(lesson.step + 1); // the step whose charts are drawn (for tests and scripts)
 }
 

@@ -18,7 +18,7 @@ import { PANELS } from "./panels.js";
 import { basinSampled, clicked, criticalCaption, insideBasin } from "./panels-op3.js";
 import { CATCH_UP_MS, render, stale, watchPanels } from "./render.js";
 import { $, fmt, round, sameValue } from "./util.js";
-import { PIN_VIEW_KEY, selectMotion, setupViewer, VIEW_KEY, viewerInfo, viewerUrl, VIEWS } from "./viewer.js";
+import { fitFrames, PIN_VIEW_KEY, selectMotion, setupViewer, VIEW_KEY, viewerInfo, viewerUrl, VIEWS } from "./viewer.js";
 
 // The 3D view starts loading once every panel is drawn: viser's start (its scripts, and WebGL shaders
 // compiled on the CPU where there is no GPU) shares the page's main thread and held the charts back by
@@ -133,11 +133,11 @@ function reportError(err) {
   console.warn(err);
 }
 
-/** New results exist: re-read the catalogue and drop cached curves so panels redraw with them. */
+/** A reduced sweep was stored: re-read the catalogue (what is stored) and redraw the reduced panels,
+ * which now find the new curve. Curves fetched before stay valid: only unstored ones were never asked. */
 async function refreshStored() {
-  for (const url of [...cache.keys()]) if (!url.startsWith("/api/bsb/point")) cache.delete(url);
   await loadCatalogue(true);
-  data.version += 1;
+  data.version.show_reduced += 1;
   // The 3D view follows: a solve that just finished plays its motion.
   await update();
   selectReduced();
@@ -239,7 +239,7 @@ async function solveBasin() {
 /** A point of a queued basin landed: drop the cached basins and redraw Fig. 9 with it. */
 async function basinLanded() {
   for (const url of [...cache.keys()]) if (url.startsWith("/api/op3/basin")) cache.delete(url);
-  data.version += 1;
+  data.version.show_op3 += 1;
   await update();
 }
 
@@ -274,6 +274,7 @@ async function start() {
   $("viewer_frame").src = "about:blank";
   applyUrl();
   bindInputs();
+  fitFrames();
   try {
     await Promise.all([loadCatalogue(), setupViewer()]);
     $("db_status").textContent = `${catalogue.results} stored results`;

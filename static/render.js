@@ -6,6 +6,8 @@ import { $ } from "./util.js";
 
 const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d"] };
 const drawnWith = new Map(); // panel id -> {inputs, base, marks} signatures it was drawn from
+const configs = new Map(); // panel id -> its plotly config, the same object at every draw (see exportConfig)
+const configOf = (id, hooks) => configs.get(id) ?? configs.set(id, { ...PLOT_CONFIG, ...hooks.config(id) }).get(id);
 
 // An animation of no duration that redraws only the traces it is given: no axes, legend or margins.
 const MOVE_NOW = { mode: "immediate", transition: { duration: 0 }, frame: { duration: 0, redraw: false } };
@@ -57,13 +59,13 @@ export function watchPanels(onBehind) {
 /** Draw the panels from `d`: those near the viewport, or with `everything` all of them. `hooks`:
  * `bind(id, gd)` once a plot is first drawn (its event handlers); `decorate(id, fig, d)` the figure
  * as drawn (the pinned condition, lesson notes, the theme) and `key(id, d)` what that depends on;
- * `config(id, d)` the plot's plotly config. */
+ * `config(id)` the plot's plotly config (asked once). */
 export async function render(d, everything, hooks) {
   const s = d.state;
   const draws = [];
   for (const panel of PANELS) {
     if (!s[panel.section] || $(panel.id).closest("[hidden]")) continue;
-    const inputs = JSON.stringify([data.version, panel.inputs(d), hooks.key(panel.id, d)]);
+    const inputs = JSON.stringify([data.version[panel.section], panel.inputs(d), hooks.key(panel.id, d)]);
     const prev = drawnWith.get(panel.id);
     if (prev?.inputs === inputs) {
       stale.delete(panel.id);
@@ -86,7 +88,7 @@ export async function render(d, everything, hooks) {
       if (prev.marks !== sig.marks) draws.push(moveMarks(panel.id, fig));
       continue;
     }
-    draws.push(Plotly.react(panel.id, fig.data, fig.layout, { ...PLOT_CONFIG, ...hooks.config(panel.id, d) }).then((gd) => {
+    draws.push(Plotly.react(panel.id, fig.data, fig.layout, configOf(panel.id, hooks)).then((gd) => {
       // Plotly adds its event API to a div on the first draw, so handlers are bound then.
       if (!prev) hooks.bind(panel.id, gd);
     }));

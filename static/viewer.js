@@ -48,3 +48,21 @@ export const viewerUrl = (key = VIEW_KEY) => {
     + `/view/${key}${TOKEN ? `?token=${encodeURIComponent(TOKEN)}` : ""}`;
   return `${location.protocol}//${location.hostname}:${viewerInfo.port}/?websocket=${encodeURIComponent(ws)}`;
 };
+
+// viser lays its controls out for a phone below 576 px (an open sheet over the scene, which the server
+// cannot fold): a narrower frame is drawn this wide and scaled down to fit.
+const MIN_FRAME_WIDTH = 600;
+
+/** Keep each 3D view's frame at least MIN_FRAME_WIDTH wide inside its box, scaled to the box. */
+export function fitFrames() {
+  const fit = (box) => {
+    const frame = box.querySelector("iframe");
+    if (!box.clientWidth) return; // hidden: fitted once shown
+    const scale = Math.min(1, box.clientWidth / MIN_FRAME_WIDTH);
+    frame.style.width = `${box.clientWidth / scale}px`;
+    frame.style.height = `${box.clientHeight / scale}px`;
+    frame.style.transform = scale < 1 ? `scale(${scale})` : "";
+  };
+  const boxes = new ResizeObserver((entries) => entries.forEach((e) => fit(e.target)));
+  for (const box of document.querySelectorAll(".viewer .frame-box")) boxes.observe(box);
+}
