@@ -5,7 +5,7 @@ import { fmt } from "./util.js";
  * the limits keep one colour each on every chart. */
 export const COLORS = {
   cop: "#0072b2", both: "#cc79a7", torque: "#d55e00", speed: "#e69f00", other: "#8c959f", infeasible: "#e6e8eb",
-  lipm: "#222", copMargin: "#8c564b", selected: "#111", basin0: "#56b4e9", basin: "#e69f00", limit: "#8c959f",
+  lipm: "#222", copMargin: "#8c564b", selected: "#111", basin0: "#0072b2", basin: "#d55e00", limit: "#8c959f",
 };
 /** Colours for a few unordered series (joints, step lengths). */
 export const SERIES = ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000"];

@@ -197,7 +197,7 @@ export const comStateLayout = (title) => layout(title, {
  * they overlap both still read; `filled` false draws its boundary only. */
 export function basinOf(b, mass, filled = true) {
   const loaded = mass > 0;
-  const line = loaded ? "#d55e00" : "#0072b2";
+  const line = loaded ? COLORS.basin : COLORS.basin0;
   const sh = basinShape(b);
   const name = `BSB (${fmt(mass, 2).replace(/0$/, "")} kg)`;
   const area = !filled ? { fillcolor: "rgba(0,0,0,0)" } : loaded

@@ -198,6 +198,8 @@ def test_viewer_frame_connects_and_its_canvas_animates(page):
         if changed[-1] > 50:
             break
     assert changed[-1] > 50, f"the 3D view did not move between shots (pixels changed: {changed})"
+    # viser's notice that WebGL runs on the CPU (as here) is taken off the scene.
+    assert frame.get_by_text("Software WebGL rendering detected").count() == 0
 
 
 def test_viewer_frame_has_a_renderer_process_of_its_own(page, live, browser):
@@ -213,14 +215,23 @@ def test_viewer_frame_has_a_renderer_process_of_its_own(page, live, browser):
     assert [t["type"] for t in targets if viewer in t["url"]] == ["iframe"], targets
 
 
-def test_an_unstored_condition_is_queued_and_drawn_when_solved(page):
+def test_an_unstored_condition_is_queued_and_drawn_when_solved(page, live):
     press(page, "torque_scale", "ArrowRight")  # 1.05: between the grid's 1.0 and 1.1, not stored
     assert page.input_value("#torque_scale") == "1.05"
+    # While it is solved the chart says so, and draws no point for it (not a BSB of zero).
+    pending = page.evaluate("(document.getElementById('fig4_torque').layout.annotations || []).map((a) => a.text)")
+    assert "selected condition: being solved…" in pending
     page.wait_for_selector("#jobs li", timeout=10_000)
     page.wait_for_function("document.querySelector('#jobs li').dataset.state === 'done'", timeout=80_000)
     page.wait_for_function("document.getElementById('fig4_torque').data.some((t) => (t.name || '').startsWith('1.05'))",
                            timeout=10_000)
     assert selected_mark(page, "fig4_torque")["y"] > 0
+    # Once stored, the 3D view plays it.
+    key = page.evaluate("VIEW_KEY")
+    deadline = time.monotonic() + 15
+    while (live.viewer.selected_for(key) or {}).get("condition", {}).get("torque_scale") != pytest.approx(1.05):
+        assert time.monotonic() < deadline, live.viewer.selected_for(key)
+        time.sleep(0.1)
 
 
 def test_no_console_errors(opened):

@@ -144,6 +144,37 @@ def test_unloaded_op3_draws_no_object():
     assert anim.bos[1, 0] == pytest.approx(0.0635 + op3.SOLE_TOE)
 
 
+def test_the_push_arrow_starts_at_the_onset_com_along_the_bsb(reduced_result):
+    anim = viewer.animation_from_result(reduced_result)
+    com0 = anim.body("com").position[0]
+    start, end = anim.push
+    np.testing.assert_allclose(start, com0)
+    # Forward (+x in the scene), as long as PUSH_SCALE per m/s of the stored BSB, level.
+    np.testing.assert_allclose(end - start, [viewer.PUSH_SCALE * reduced_result["velocity"], 0.0, 0.0], atol=1e-12)
+    # A motion without a BSB velocity (a lifting task) draws none.
+    assert viewer._push({"velocity": None}, com0) is None
+
+
+@pytest.mark.parametrize("which", ["reduced", "op3"])
+def test_the_camera_frames_the_robot_and_its_support(which, reduced_result):
+    anim = (viewer.animation_from_result(reduced_result) if which == "reduced"
+            else viewer.animation_from_result(_op3_result(0.6, 0.0635), op3.planar_urdf("paper")))
+    position, look_at = anim.camera()
+    points = np.concatenate([b.position for b in anim.bodies] + [anim.bos, anim.push])
+    # Every body and the support lie inside the vertical field of view and a FRAME_ASPECT frame, with
+    # the robot filling at least half the frame's height or width (it filled about a third before).
+    forward = (look_at - position) / np.linalg.norm(look_at - position)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rel = points - position
+    depth = rel @ forward
+    v = np.abs(rel @ up) / depth / np.tan(viewer.CAMERA_FOV / 2)
+    h = np.abs(rel @ right) / depth / (np.tan(viewer.CAMERA_FOV / 2) * viewer.FRAME_ASPECT)
+    assert depth.min() > 0 and v.max() <= 1.0 and h.max() <= 1.0
+    assert max(v.max(), h.max()) >= 0.5
+
+
 class ViserClient:
     """A bare websocket client of the viewer, as a page's frame connects it (ws://host:port/view/<key>);
     it drains what the server sends, so the server never waits on it."""
