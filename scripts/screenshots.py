@@ -25,13 +25,14 @@ from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
+WAIT_MS = 120_000  # generous: on a loaded machine a page with the 3D view can take tens of seconds
 SHOTS = ("page.png", "page_full.png", "viewer.png", "op3_figures.png", "lifting_figures.png", "lesson.png",
          "compare.png", "projector.png", "phone.png", "simulation_pair.png")
 
 
 def settle_view(page, frame: str = "#viewer_frame", seconds: float = 3.0) -> None:
     """Wait for a 3D view's canvas and its first frames (the view fades its scene in)."""
-    page.frame_locator(frame).locator("canvas").first.wait_for(timeout=30_000)
+    page.frame_locator(frame).locator("canvas").first.wait_for(timeout=WAIT_MS)
     time.sleep(seconds)
 
 
@@ -48,7 +49,7 @@ def main() -> None:
                 simulation_pair(browser, live, db, args.out / "simulation_pair.png")
                 print(args.out / "simulation_pair.png")
                 return
-            page, errors = livepage.open_page(browser, live.url + "/?mass=1.5&overlay_lipm=1")
+            page, errors = livepage.open_page(browser, live.url + "/?mass=1.5&overlay_lipm=1", WAIT_MS)
             settle_view(page)
             page.screenshot(path=args.out / "page.png")
             page.screenshot(path=args.out / "page_full.png", full_page=True)
@@ -57,40 +58,40 @@ def main() -> None:
             # The paper's OP3 and lifting figures as the page draws them from the shipped results, for
             # docs/RESULTS.md: at 0.6 kg, whose basin is stored beside the unloaded one, without the
             # sticky top bar that would cover the top of a panel scrolled into view.
-            figures, more = livepage.open_page(browser, live.url + "/?mass=0.6&show_viewer=0")
+            figures, more = livepage.open_page(browser, live.url + "/?mass=0.6&show_viewer=0", WAIT_MS)
             errors += more
             figures.add_style_tag(content=".topbar { position: static !important; }")
             figures.locator("#op3_grid").screenshot(path=args.out / "op3_figures.png")
             figures.locator("#lifting_grid").screenshot(path=args.out / "lifting_figures.png")
             figures.close()
             # A lesson step: the torque-limited one, its notes on the charts and its words.
-            lesson, more = livepage.open_page(browser, live.url + "/?show_viewer=0#lesson=3")
+            lesson, more = livepage.open_page(browser, live.url + "/?show_viewer=0#lesson=3", WAIT_MS)
             errors += more
-            lesson.wait_for_function("document.getElementById('lesson').dataset.drawn === '3'")
+            lesson.wait_for_function("document.getElementById('lesson').dataset.drawn === '3'", timeout=WAIT_MS)
             lesson.evaluate("window.scrollTo(0, 0)")
             lesson.screenshot(path=args.out / "lesson.png")
             lesson.close()
             # Compare: the paper's reference condition pinned, half the torque limit beside it.
             # A taller window, so both 3D views are on screen (Chromium does not paint a frame out of sight).
             compare = browser.new_page(viewport={"width": 1400, "height": 1300})
-            compare.goto(live.url + "/?mass=0.6")
-            compare.wait_for_function("document.body.dataset.ready === '1'", timeout=30_000)
+            compare.goto(live.url + "/?mass=0.6", timeout=WAIT_MS)
+            compare.wait_for_function("document.body.dataset.ready === '1'", timeout=WAIT_MS)
             compare.click("#compare")
             compare.evaluate("document.getElementById('torque_scale').value = '0.5';"
                              "document.getElementById('torque_scale').dispatchEvent(new Event('change'));")
             compare.wait_for_function("document.getElementById('fig4_torque').data"
-                                      ".some((t) => (t.name || '').startsWith('pinned'))")
+                                      ".some((t) => (t.name || '').startsWith('pinned'))", timeout=WAIT_MS)
             settle_view(compare, "#viewer_frame_pin", 12.0)
             compare.evaluate("window.scrollTo(0, 0)")
             compare.screenshot(path=args.out / "compare.png")
             compare.close()
-            projector, more = livepage.open_page(browser, live.url + "/?projector=1&show_viewer=0")
+            projector, more = livepage.open_page(browser, live.url + "/?projector=1&show_viewer=0", WAIT_MS)
             errors += more
             projector.screenshot(path=args.out / "projector.png")
             projector.close()
             phone = browser.new_page(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True)
-            phone.goto(live.url + "/?show_viewer=0#lesson=2")
-            phone.wait_for_function("document.getElementById('lesson').dataset.drawn === '2'", timeout=30_000)
+            phone.goto(live.url + "/?show_viewer=0#lesson=2", timeout=WAIT_MS)
+            phone.wait_for_function("document.getElementById('lesson').dataset.drawn === '2'", timeout=WAIT_MS)
             phone.screenshot(path=args.out / "phone.png")
             phone.close()
             simulation_pair(browser, live, db, args.out / "simulation_pair.png")

@@ -40,11 +40,16 @@ const summaryOf = (ts, bs) => catalogue.reduced.get(reducedKey(ts, bs, "forward"
 const onSlider = (m) => Math.round(m / 0.05) * 0.05;
 const REDUCED = { direction: "forward", family: "torque", show_reduced: true, all_curves: false, overlay_lipm: false, overlay_cop: false };
 
+/** The limit that binds at the selected reduced point (figures.js `classify`), or null. */
+function limitAt(d) {
+  const p = pointAt(d.selectedCurve, d.state.mass);
+  return p ? classify(p) : null;
+}
+
 /** What the selected reduced point says: its limit and why. */
 function reducedLimit(d) {
-  const p = pointAt(d.selectedCurve, d.state.mass);
-  if (!p) return "This condition is not stored yet; it is being solved.";
-  const kind = classify(p);
+  const kind = limitAt(d);
+  if (!kind) return "This condition is not stored yet; it is being solved.";
   return `At ${fmt(d.state.mass)} kg the limit is the <b>${ACTIVE_LABEL[kind]}</b>: ${WHY[kind]}.`;
 }
 
@@ -83,15 +88,17 @@ export const STEPS = [
     inputs: () => ({ ...REDUCED, mass: 0.5, torque_scale: 0.3, bos_scale: 1 }),
     focus: ["fig4_torque", "bands"],
     notes: { fig4_torque: [[selected, "0.3·τref: the motors limit"]] },
-    text: (d) => `With 0.3 τ<sub>ref</sub> the motors are too weak to use the whole foot. ${reducedLimit(d)} ${eq10(d)}`,
+    text: (d) => `With 0.3 τ<sub>ref</sub>${limitAt(d) === "torque" ? " the motors are too weak to use the whole foot" : ""}.`
+      + ` ${reducedLimit(d)} ${eq10(d)}`,
   },
   {
     title: "A bigger foot",
     inputs: () => ({ ...REDUCED, mass: 0.5, torque_scale: 1, bos_scale: 2 }),
     focus: ["fig4_bos", "bands"],
     notes: { fig4_bos: [[selected, "2·BoSref at τref"]] },
-    text: (d) => `Doubling the base of support moves the foot's edge away, so the centre of pressure has more room and the`
-      + ` transition to the torque limit comes at a lighter object. ${reducedLimit(d)} ${eq10(d)}`,
+    text: (d) => `Doubling the base of support moves the foot's edge away, so the centre of pressure has more room: the`
+      + ` stored transition to the torque limit is at ${fmt(summaryOf(1, 2)?.transition_mass)} kg here against`
+      + ` ${fmt(summaryOf(1, 1)?.transition_mass)} kg with the reference foot. ${reducedLimit(d)} ${eq10(d)}`,
   },
   {
     title: "The humanoid: the same trade on the OP3",
