@@ -15,6 +15,7 @@ import { highlightOnHover, narrowLayout, projectorTheme } from "./figures.js";
 import { jobFor, onJobs, queueBasin, queueIfMissing, reducedJobCondition } from "./jobs.js";
 import { bindLesson, describeLesson, eq10Note, goTo, lesson, lessonNotes, stepFromHash } from "./lesson.js";
 import { PANELS } from "./panels.js";
+import { endPush, push, togglePush } from "./push.js";
 import { basinSampled, clicked, criticalCaption, insideBasin } from "./panels-op3.js";
 import { CATCH_UP_MS, render, stale, watchPanels } from "./render.js";
 import { $, fmt, round, sameValue } from "./util.js";
@@ -35,9 +36,12 @@ function showSections(s) {
   const live = viewerInfo && s.show_viewer && viewerMayLoad;
   const src = live ? viewerUrl(VIEW_KEY) : "about:blank";
   if ($("viewer_frame").src !== src) $("viewer_frame").src = src;
-  const pinSrc = live && pin.state ? viewerUrl(PIN_VIEW_KEY) : "about:blank";
+  // The second frame plays the pinned motion, or the push outside the BSB of a push-and-recover pair.
+  const second = Boolean(pin.state) || push.active;
+  const pinSrc = live && second ? viewerUrl(PIN_VIEW_KEY) : "about:blank";
   if ($("viewer_frame_pin").src !== pinSrc) $("viewer_frame_pin").src = pinSrc;
-  $("viewer_pin_box").hidden = !pin.state;
+  $("viewer_pin_box").hidden = !second;
+  $("viewer_pin_word").textContent = push.active ? "outside the BSB" : "pinned";
   document.body.classList.toggle("projector", s.projector);
   // OP3 inputs mean nothing until OP3 results are stored.
   for (const id of ["step_length", "hip_height", "com_y"]) {
@@ -150,7 +154,13 @@ const reducedCondition = (s) => ({ model: "reduced", torque_scale: round(s.torqu
  * may have moved on since; a stored motion of that state is known to exist). */
 function selectReduced() {
   if (!lastData?.point) return;
-  selectMotion("reduced", reducedCondition(lastData.state));
+  showMotion("reduced", reducedCondition(lastData.state));
+}
+
+/** Play a stored motion in the main view, ending a push-and-recover pair that showed another. */
+function showMotion(model, condition) {
+  endPush(() => showSections(readState()), () => {});
+  return selectMotion(model, condition);
 }
 
 /** Clicks on drawn points: reduced curves select that condition and mass, OP3 curves that pose. */
@@ -169,11 +179,11 @@ function onOp3Click(ev) {
   const [mass, hip, sl] = p.customdata;
   setInputs({ op3_mass: mass, hip_height: hip, step_length: sl });
   update();
-  selectMotion("op3", { model: "op3", mass, hip_height: hip, step_length: sl, direction: readState().direction });
+  showMotion("op3", { model: "op3", mass, hip_height: hip, step_length: sl, direction: readState().direction });
 }
 function onLiftingClick(ev) {
   const condition = ev.points?.[0]?.data?.meta;
-  if (condition?.model === "lifting") selectMotion("lifting", condition);
+  if (condition?.model === "lifting") showMotion("lifting", condition);
 }
 const CLICKS = { fig4_torque: onReducedClick, fig4_bos: onReducedClick, fig5: onReducedClick, fig6: onOp3Click, fig7: onOp3Click,
   fig8: onOp3Click, fig10: onLiftingClick, fig13: onLiftingClick };
@@ -245,6 +255,7 @@ async function basinLanded() {
 
 /** Pin the current condition (its motion in the second 3D view), or unpin. */
 function togglePin() {
+  endPush(() => {}, () => {});
   setPin(pin.state ? null : readState());
   showSections(readState());
   const shown = VIEWS.main.selected;
@@ -258,6 +269,11 @@ function bindInputs() {
   $("mass").addEventListener("input", () => setInputs({ op3_mass: "" }));
   $("op3_follow").addEventListener("click", () => { setInputs({ op3_mass: "" }); update(); });
   $("compare").addEventListener("click", togglePin);
+  $("push_recover").addEventListener("click", () => {
+    if (!push.active && pin.state) setPin(null); // the second frame is the pair's while it plays
+    const shown = VIEWS.main.selected;
+    togglePush(() => { showSections(readState()); update(true); }, () => shown && selectMotion(shown.model, shown.condition));
+  });
   $("basin_solve").addEventListener("click", solveBasin);
   for (const k of ["torque_scale", "bos_scale", "direction"]) {
     $(k).addEventListener("change", () => { queueIfMissing(); update().then(selectReduced); });

@@ -9,7 +9,7 @@ import os
 import signal
 import time
 from pathlib import Path
-from urllib.parse import urlsplit
+from urllib.parse import unquote, urlsplit
 
 import httpx
 import numpy as np
@@ -352,6 +352,37 @@ def test_compare_draws_the_pinned_condition_in_every_panel_and_a_second_3d_view(
         page.wait_for_function("!document.getElementById('fig4_torque').data"
                                ".some((t) => (t.name || '').startsWith('pinned'))")
         assert page.is_hidden("#viewer_pin_box")
+        assert not errors
+    finally:
+        page.close()
+
+
+def test_push_and_recover_plays_a_push_inside_and_one_outside_the_bsb_side_by_side(live, browser):
+    page, errors = livepage.open_page(browser, live.url + "/?mass=1")
+    try:
+        page.click("#push_recover")  # the runs are simulated here (queued) unless stored
+        page.wait_for_function("['done', 'failed', 'unavailable'].includes(document.getElementById('push_state')"
+                               ".dataset.state)", timeout=120_000)
+        assert page.get_attribute("#push_state", "data-state") == "done", page.text_content("#push_state")
+        assert page.is_visible("#viewer_pin_box") and page.text_content("#viewer_pin_word") == "outside the BSB"
+        pin_src = page.get_attribute("#viewer_frame_pin", "src")
+        keys = [page.evaluate("VIEW_KEY"), unquote(pin_src).split("/view/")[1].split("?")[0]]
+        shown = [httpx.get(live.url + "/api/viewer", params={"view": key}).json()["selected"] for key in keys]
+        # Each frame plays the simulated run of its push, of the motion the view showed before.
+        assert [s["simulation"]["velocity_scale"] for s in shown] == [0.9, 1.1]
+        assert all(s["model"] == "reduced" and s["condition"]["mass"] == pytest.approx(1.0) for s in shown)
+        # The MuJoCo verdicts, as the runs' own rows say: recovered inside the BSB, not outside it.
+        runs = [httpx.post(live.url + "/api/simulations", json={"model": "reduced", "condition": s["condition"],
+                                                                  "velocity_scale": s["simulation"]["velocity_scale"],
+                                                                  "variant": "ideal"}).json()["result"] for s in shown]
+        assert [r["outcome"] for r in runs] == [s["simulation"]["outcome"] for s in shown]
+        assert runs[0]["balanced"] and not runs[1]["balanced"]
+        assert "recovered" in page.text_content("#viewer_selected")
+        assert "recovered" not in page.text_content("#viewer_selected_pin")
+        page.click("#push_recover")  # back: the plan in the main view, no second frame
+        page.wait_for_function("document.getElementById('viewer_pin_box').hidden")
+        back = httpx.get(live.url + "/api/viewer", params={"view": keys[0]}).json()["selected"]
+        assert "simulation" not in back and back["condition"]["mass"] == pytest.approx(1.0)
         assert not errors
     finally:
         page.close()
