@@ -5,7 +5,8 @@ Run: python scripts/screenshots.py [--out docs] [--simulation-only]
 Writes page.png (the first screen), page_full.png (the whole page), viewer.png (the 3D view),
 op3_figures.png and lifting_figures.png (the OP3 and lifting panels, for docs/RESULTS.md), the
 teaching views: lesson.png (a lesson step), compare.png (a pinned condition beside the current one,
-with both 3D views), projector.png (the high-contrast theme) and phone.png (390x844), and
+with both 3D views), projector.png (the high-contrast theme), phone.png (390x844), push.png (push and
+recover: 0.9 and 1.1 x BSB side by side), and
 simulation_pair.png: the 3D view of two simulated pushes of the OP3 side by side, a recovery (0.8 x
 its BSB) and a fall (1.2 x), each with its planned motion as a ghost, held near the end of the run.
 """
@@ -27,7 +28,7 @@ from bsb_explorer.store import Store
 ROOT = Path(__file__).resolve().parents[1]
 WAIT_MS = 120_000  # generous: on a loaded machine a page with the 3D view can take tens of seconds
 SHOTS = ("page.png", "page_full.png", "viewer.png", "op3_figures.png", "lifting_figures.png", "lesson.png",
-         "compare.png", "projector.png", "phone.png", "simulation_pair.png")
+         "compare.png", "projector.png", "phone.png", "push.png", "simulation_pair.png")
 
 
 def settle_view(page, frame: str = "#viewer_frame", seconds: float = 3.0) -> None:
@@ -94,6 +95,16 @@ def main() -> None:
             phone.wait_for_function("document.getElementById('lesson').dataset.drawn === '2'", timeout=WAIT_MS)
             phone.screenshot(path=args.out / "phone.png")
             phone.close()
+            # Push and recover at the paper's reference condition: 0.9 and 1.1 x BSB in the two frames.
+            pushed = browser.new_page(viewport={"width": 1400, "height": 1300})
+            pushed.goto(live.url + "/?mass=1", timeout=WAIT_MS)
+            pushed.wait_for_function("document.body.dataset.ready === '1'", timeout=WAIT_MS)
+            pushed.click("#push_recover")
+            pushed.wait_for_function("['done', 'failed'].includes(document.getElementById('push_state').dataset.state)",
+                                     timeout=WAIT_MS)
+            settle_view(pushed, "#viewer_frame_pin", 12.0)
+            pushed.locator("#viewer_panel").screenshot(path=args.out / "push.png")
+            pushed.close()
             simulation_pair(browser, live, db, args.out / "simulation_pair.png")
             for name in SHOTS:
                 print(args.out / name)
