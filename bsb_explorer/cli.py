@@ -17,6 +17,7 @@ from pydantic import ValidationError
 from . import registry
 from .conditions import Op3Condition, ReducedCondition
 from .family import resolve
+from .models.op3 import LIMITS
 
 EXIT_BAD_INPUT = 2
 
@@ -119,12 +120,12 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
         kind, value = ("basin", args.mass) if args.basin else ("height", args.step_length or 0.0)
         fields = {"mass": value if args.basin else 0.0, "step_length": 0.0 if args.basin else value,
-                  "direction": args.direction, "description": _description(args)}
+                  "direction": args.direction, "description": _description(args), "limits": args.limits}
         condition = _condition(Op3Condition, fields, _flags(Op3Condition))
         if args.basin and args.mass is None:
             raise BadInput("--mass: a basin sweep needs the object mass")
         sweep = stored_sweep(kind, value, condition.direction, condition.description, db=args.db,
-                             workers=args.workers)
+                             workers=args.workers, limits=condition.limits)
         keep = ("condition", "velocity", "success", "status", "active", "momentum_rates", "com_y")
         document = {k: v for k, v in sweep.items() if k not in ("points", "forward", "backward")}
         document["points"] = [{k: p.get(k) for k in keep} for p in sweep["points"]]
@@ -279,7 +280,7 @@ def cmd_validate(args: argparse.Namespace) -> None:
 def cmd_model(args: argparse.Namespace) -> None:
     from .models.op3 import planar_urdf
 
-    sys.stdout.write(planar_urdf(args.description) + "\n")
+    sys.stdout.write(planar_urdf(args.description, args.limits) + "\n")
 
 
 def cmd_serve(args: argparse.Namespace) -> None:
@@ -355,6 +356,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--urdf", metavar="PATH", help="op3: another planar description (joints and frames as "
                        "`model urdf op3` prints them) instead of --description")
         p.add_argument("--direction", choices=["forward", "backward"])
+        p.add_argument("--limits", choices=list(LIMITS), help="op3: joint ranges (default: ROBOTIS's, widened "
+                       "where the paper's poses need; wide: the project's earlier ranges)")
 
     p = command("solve", cmd_solve, "Solve one BSB point.")
     condition_args(p, with_mass=True)
@@ -400,6 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("format", choices=["urdf"])
     p.add_argument("name", choices=["op3"])
     p.add_argument("--description", choices=["paper", "urdf"], default="paper")
+    p.add_argument("--limits", choices=list(LIMITS), default="default", help="joint ranges (models.op3.LIMITS)")
     p = command("serve", cmd_serve, "Serve the dashboard and REST API.")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)

@@ -77,6 +77,9 @@ class Op3Condition(Condition):
     ] = None
     direction: Direction = "forward"
     description: Description = "paper"
+    limits: Literal["default", "wide"] = Field(
+        "default", description="joint ranges: ROBOTIS's, widened where the poses need (default), or the "
+                               "project's earlier wide ones (models.op3.LIMITS)")
 
 
 class LiftingCondition(Condition):

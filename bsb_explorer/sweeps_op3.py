@@ -81,29 +81,31 @@ def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], No
 
 
 def height_chains(step_length: float, direction: str = "forward", description: str = "paper",
-                  mass_grid: Sequence[float] = MASS_GRID,
-                  hip_heights: Sequence[float] = HIP_HEIGHTS) -> list[list[Op3Condition]]:
+                  mass_grid: Sequence[float] = MASS_GRID, hip_heights: Sequence[float] = HIP_HEIGHTS,
+                  limits: str = "default") -> list[list[Op3Condition]]:
     """Fig. 6 and 8: one chain per hip height, along the mass."""
-    return [[Op3Condition(mass=m, hip_height=h, step_length=step_length, direction=direction, description=description)
-             for m in mass_grid] for h in hip_heights]
+    return [[Op3Condition(mass=m, hip_height=h, step_length=step_length, direction=direction, description=description,
+                          limits=limits) for m in mass_grid] for h in hip_heights]
 
 
 def basin_chains(mass: float, description: str = "paper", hip_height: float = 0.19,
-                 com_xs: Sequence[float] = BASIN_COM_X) -> list[list[Op3Condition]]:
+                 com_xs: Sequence[float] = BASIN_COM_X, limits: str = "default") -> list[list[Op3Condition]]:
     """Fig. 9: one chain per direction along the initial CoM X, from the end BASIN_CHAIN_START
     names. Started cold at the heel, the backward chain's first two points failed at 0 kg; carried
     there by warm starts from the toe, both solve."""
     xs = sorted(com_xs)
-    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, description=description)
+    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, description=description, limits=limits)
              for x in (xs if BASIN_CHAIN_START[d] == "heel" else xs[::-1])] for d in ("forward", "backward")]
 
 
-def sweep_height(step_length: float, direction: str = "forward", description: str = "paper", **kwargs) -> dict:
+def sweep_height(step_length: float, direction: str = "forward", description: str = "paper", limits: str = "default",
+                 **kwargs) -> dict:
     """Fig. 6-8 for one step length: every point, the mass curve at CoM Y = 0.22 m and its critical
     mass with the interval within 0.5 % of the peak (`analysis.critical.reading`)."""
-    points = run(height_chains(step_length, direction, description), **kwargs)
+    points = run(height_chains(step_length, direction, description, limits=limits), **kwargs)
     curve = mass_curve(points)
-    fixed = {"model": "op3", "step_length": step_length, "direction": direction, "description": description}
+    fixed = {"model": "op3", "step_length": step_length, "direction": direction, "description": description,
+             "limits": limits}
     return {"condition": fixed,
             "points": points,
             "summary": {"mass_curve": curve, "com_y": COM_Y_SAMPLE, **reading(curve),
@@ -111,17 +113,17 @@ def sweep_height(step_length: float, direction: str = "forward", description: st
                                                  default=None)}}
 
 
-def sweep_basin(mass: float, description: str = "paper", **kwargs) -> dict:
+def sweep_basin(mass: float, description: str = "paper", limits: str = "default", **kwargs) -> dict:
     """Fig. 9 for one object mass: forward and backward boundaries vs initial CoM X at hip 0.19 m."""
-    points = run(basin_chains(mass, description), **kwargs)
+    points = run(basin_chains(mass, description, limits=limits), **kwargs)
     by = {d: sorted((p for p in points if p["condition"]["direction"] == d), key=lambda p: p["condition"]["com_x"])
           for d in ("forward", "backward")}
-    return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "description": description},
+    return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "description": description, "limits": limits},
             "points": points, "forward": by["forward"], "backward": by["backward"]}
 
 
 def stored_sweep(kind: str, value: float, direction: str = "forward", description: str = "paper",
-                 db: str | None = None, workers: int = 2, progress: bool = True) -> dict:
+                 db: str | None = None, workers: int = 2, progress: bool = True, limits: str = "default") -> dict:
     """A Fig. 6-8 height sweep (kind "height", value = step length) or a Fig. 9 basin (kind "basin",
     value = object mass), resumable into the SQLite store at `db` when one is given."""
     on_result: Callable[[dict], None] | None = None
@@ -130,14 +132,15 @@ def stored_sweep(kind: str, value: float, direction: str = "forward", descriptio
         from .store import Store
 
         store = Store(db)
-        chains = height_chains(value, direction, description) if kind == "height" else basin_chains(value, description)
+        chains = (height_chains(value, direction, description, limits=limits) if kind == "height"
+                  else basin_chains(value, description, limits=limits))
         skip = {condition_key(c) for chain in chains for c in chain if store.get_result(c) is not None}
         on_result = partial(_store_one, store)
 
     if kind == "height":
-        return sweep_height(value, direction, description, on_result=on_result, skip=skip, workers=workers,
+        return sweep_height(value, direction, description, limits, on_result=on_result, skip=skip, workers=workers,
                             progress=progress)
-    return sweep_basin(value, description, on_result=on_result, skip=skip, workers=workers, progress=progress)
+    return sweep_basin(value, description, limits, on_result=on_result, skip=skip, workers=workers, progress=progress)
 
 
 def _store_one(store, result: dict) -> None:

@@ -21,6 +21,7 @@ FINE = 761
 EQ_TOL = 1e-8
 SOLVER_TOL = 1e-6
 BETWEEN_SAMPLES = 0.08  # relative bulge allowed between samples (see op3_bsb.SAMPLES)
+PENETRATION_TOL = 1e-4  # m, between samples
 
 
 CONDITIONS = [
@@ -122,6 +123,16 @@ def test_other_body_points_stay_above_ground(solved):
         pin.framesForwardKinematics(model, data, np.array(q))
         for name in op3.CLEARANCE_FRAMES:
             assert data.oMf[model.getFrameId(name)].translation[2] > -BETWEEN_SAMPLES * 0.01
+
+
+def test_coal_finds_no_penetration_on_the_exported_urdf(solved):
+    """Independent of the NLP's planar clearances: Pinocchio's collision module on the URDF that
+    `bsb-explorer model urdf op3` prints, at every time of the fine grid."""
+    from test_op3_collision import penetrations
+
+    condition, result = solved
+    worst, ground = penetrations(op3.planar_urdf(condition.masses, condition.limits), op3_bsb.resample(result, FINE))
+    assert worst > -PENETRATION_TOL and ground > -PENETRATION_TOL
 
 
 def test_object_mass_changes_the_boundary():

@@ -45,10 +45,11 @@ def test_actuated_joints_carry_the_papers_servo_limits_as_pinocchio_reads_them(u
         iv, iq = model.joints[j].idx_v, model.joints[j].idx_q
         assert model.effortLimit[iv] == 3.56 and model.velocityLimit[iv] == 4.82, name
         assert model.lowerPositionLimit[iq] < model.upperPositionLimit[iq], name
-    hip, knee, ankle = (model.getJointId(n) for n in op3.LEGS["r"])
-    assert model.upperPositionLimit[model.joints[hip].idx_q] > 2.0  # hip flexion of the 0.12 m squat (1.76 rad)
+    hip, knee, ankle, shoulder = (model.getJointId(n) for n in (*op3.LEGS["r"], "r_sho_pitch"))
+    assert model.upperPositionLimit[model.joints[hip].idx_q] > 1.76  # hip flexion of the 0.12 m squat (1.76 rad)
     assert model.lowerPositionLimit[model.joints[knee].idx_q] < -2.3  # knee flexion 2.30 rad
     assert model.upperPositionLimit[model.joints[ankle].idx_q] > 1.41  # ankle dorsiflexion 1.41 rad
+    assert model.upperPositionLimit[model.joints[shoulder].idx_q] == pytest.approx(math.pi / 2)  # ROBOTIS
 
 
 def test_visuals_are_primitives_only(urdf):
@@ -57,7 +58,7 @@ def test_visuals_are_primitives_only(urdf):
     massive = [link.get("name") for link in root.iter("link") if link.find("inertial") is not None]
     for link in root.iter("link"):
         if link.get("name") in massive:
-            shapes = [g[0].tag for g in link.iter("geometry")]
+            shapes = [g[0].tag for v in link.iter("visual") for g in v.iter("geometry")]
             assert shapes and set(shapes) <= {"box", "cylinder"}
 
 

@@ -10,7 +10,7 @@ from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import op3_settings
 
-MARGIN = 0.15  # rad left to every joint limit (see op3.JOINT_LIMITS)
+MARGIN = op3.POSE_MARGIN - 1e-3  # rad left to every widened bound (see op3.LIMITS), less rounding
 
 
 def check(pose, com_x):

@@ -13,7 +13,8 @@ from .routes_bsb import NOT_STORED
 from .schemas import Basin, Curve, Op3BasinQuery, Op3HeightCurveQuery, Op3MassCurveQuery, Op3PointQuery, PointResult
 
 router = APIRouter(prefix="/api/op3", tags=["op3"])
-EXAMPLE = {"mass": 0.5, "hip_height": 0.19, "step_length": 0.0, "direction": "forward", "description": "paper"}
+EXAMPLE = {"mass": 0.5, "hip_height": 0.19, "step_length": 0.0, "direction": "forward", "description": "paper",
+           "limits": "default"}
 
 
 def _renamed(points: list[dict], column: str, name: str) -> list[dict]:

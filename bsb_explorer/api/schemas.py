@@ -49,12 +49,13 @@ def body_model(model: type[BaseModel]) -> type[BaseModel]:
 
 ReducedCurveQuery = derive("ReducedCurveQuery", ReducedCondition, ("model", "torque_scale", "bos_scale", "direction"),
                            "A reduced-model curve: every parameter but the object mass.")
-Op3HeightCurveQuery = derive("Op3HeightCurveQuery", Op3Condition, ("mass", "step_length", "direction", "description"),
+Op3HeightCurveQuery = derive("Op3HeightCurveQuery", Op3Condition,
+                             ("mass", "step_length", "direction", "description", "limits"),
                              "OP3 BSB velocity against hip height (paper Fig. 9-10).")
-Op3BasinQuery = derive("Op3BasinQuery", Op3Condition, ("mass", "hip_height", "step_length", "description"),
+Op3BasinQuery = derive("Op3BasinQuery", Op3Condition, ("mass", "hip_height", "step_length", "description", "limits"),
                        "OP3 forward and backward BSB velocity against the initial CoM X (the basin).")
 Op3MassCurveQuery = derive(
-    "Op3MassCurveQuery", Op3Condition, ("step_length", "direction", "description"),
+    "Op3MassCurveQuery", Op3Condition, ("step_length", "direction", "description", "limits"),
     "OP3 BSB velocity against object mass, at the stored hip height whose initial CoM height is nearest com_y.",
     com_y=(Annotated[float, Field(ge=0.05, le=0.4, allow_inf_nan=False, description="initial CoM height, m")], 0.22),
 )
@@ -194,7 +195,7 @@ SOLVE_EXAMPLES = {
         "condition": {"torque_scale": 0.5, "bos_scale": 1.0, "direction": "forward"}}},
     "op3 point": {"summary": "one OP3 point", "value": {
         "model": "op3", "condition": {"mass": 0.5, "hip_height": 0.19, "step_length": 0.0, "com_x": None,
-                                      "direction": "forward", "description": "paper"}}},
+                                      "direction": "forward", "description": "paper", "limits": "default"}}},
     "lifting": {"summary": "one lifting optimisation", "value": {
         "model": "lifting", "condition": {"task": "hold", "mass": 0.6, "constraint": "bsb"}}},
 }

@@ -23,6 +23,7 @@ the URDF's ixx and izz are set equal to Iyy so that the tensor is physically val
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -65,32 +66,71 @@ CLEARANCE_FRAMES = ("r_hand", "l_hand", "torso_bottom_front", "torso_bottom_back
 """Body points other than the soles that could reach the ground (paper eq. 14); the knees cannot
 within the joint limits (the ankle stops the shank at the horizontal, above the ankle axis)."""
 
-JOINT_LIMITS = {
+ROBOTIS_LIMITS = {
     "head_tilt": (-0.5 * math.pi, 0.5 * math.pi),
-    "r_sho_pitch": (-0.9 * math.pi, 0.9 * math.pi),
-    "l_sho_pitch": (-0.9 * math.pi, 0.9 * math.pi),
-    "r_hip_pitch": (-0.4 * math.pi, 0.65 * math.pi),
-    "l_hip_pitch": (-0.4 * math.pi, 0.65 * math.pi),
-    "r_knee": (-0.8 * math.pi, 0.1 * math.pi),
-    "l_knee": (-0.8 * math.pi, 0.1 * math.pi),
-    "r_ank_pitch": (-0.45 * math.pi, 0.5 * math.pi),
-    "l_ank_pitch": (-0.45 * math.pi, 0.5 * math.pi),
+    "r_sho_pitch": (-0.5 * math.pi, 0.5 * math.pi),
+    "l_sho_pitch": (-0.5 * math.pi, 0.5 * math.pi),
+    "r_hip_pitch": (-0.4 * math.pi, 0.4 * math.pi),
+    "l_hip_pitch": (-0.4 * math.pi, 0.4 * math.pi),
+    "r_knee": (-0.7 * math.pi, 0.1 * math.pi),
+    "l_knee": (-0.7 * math.pi, 0.1 * math.pi),
+    "r_ank_pitch": (-0.45 * math.pi, 0.45 * math.pi),
+    "l_ank_pitch": (-0.45 * math.pi, 0.45 * math.pi),
 }
-"""Joint ranges in this model's convention (rad).
+"""ROBOTIS's software joint limits (shared/op3, op3_kinematics_dynamics.cpp) in this model's convention."""
+POSE_MARGIN = 0.1
+"""Room (rad) a widened bound leaves beyond the deepest initial pose, for the balancing motion."""
+HIP_FLEXION, KNEE_FLEXION, ANKLE_DORSIFLEXION = 1.86, -2.41, 1.52
+"""The three widened bounds of the default ranges (rad); see LIMITS."""
+Limits = Literal["default", "wide"]
+LIMITS: dict[str, dict[str, tuple[float, float]]] = {
+    "default": {
+        **ROBOTIS_LIMITS,
+        **{f"{s}_hip_pitch": (ROBOTIS_LIMITS["r_hip_pitch"][0], HIP_FLEXION) for s in ("r", "l")},
+        **{f"{s}_knee": (KNEE_FLEXION, ROBOTIS_LIMITS["r_knee"][1]) for s in ("r", "l")},
+        **{f"{s}_ank_pitch": (ROBOTIS_LIMITS["r_ank_pitch"][0], ANKLE_DORSIFLEXION) for s in ("r", "l")},
+    },
+    "wide": {
+        "head_tilt": (-0.5 * math.pi, 0.5 * math.pi),
+        "r_sho_pitch": (-0.9 * math.pi, 0.9 * math.pi),
+        "l_sho_pitch": (-0.9 * math.pi, 0.9 * math.pi),
+        "r_hip_pitch": (-0.4 * math.pi, 0.65 * math.pi),
+        "l_hip_pitch": (-0.4 * math.pi, 0.65 * math.pi),
+        "r_knee": (-0.8 * math.pi, 0.1 * math.pi),
+        "l_knee": (-0.8 * math.pi, 0.1 * math.pi),
+        "r_ank_pitch": (-0.45 * math.pi, 0.5 * math.pi),
+        "l_ank_pitch": (-0.45 * math.pi, 0.5 * math.pi),
+    },
+}
+"""Joint ranges in this model's convention (rad), by variant (a condition's `limits`).
 
-ROBOTIS's software limits are hip pitch +-0.4 pi, knee [-0.7 pi, 0.1 pi], ankle pitch +-0.45 pi,
-shoulder pitch +-0.5 pi and head tilt +-0.5 pi. Under them an upright-torso squat with the CoM over
-the feet does not exist below a hip height of about 0.14 m: at 0.12 m the sweep's poses need hip
-flexion up to 1.76 rad, knee flexion 2.30 rad and ankle dorsiflexion 1.41 rad (rear foot, sl = 0.5
-fl). The paper used encoder-measured ranges of motion, which it does not list, and computed poses
-down to 0.12 m, so the flexion sides are widened to the smallest multiples of 0.05 pi that hold
-every initial pose of its sweeps (0 to 1.5 kg, both step lengths) with at least 0.15 rad to spare
-for the balancing motion: hip flexion 0.65 pi (2.04 rad), knee flexion 0.8 pi (2.51 rad), ankle
-dorsiflexion 0.5 pi (1.57 rad). The other sides keep the ROBOTIS values. The shoulder gets the
-URDF's +-0.9 pi because the arms-forward pose needs exactly +pi/2, the ROBOTIS bound; the task bound
-on the arm orientation (-pi/4 to pi/2 from the horizontal, paper eq. 16) is the tighter constraint
-in the problem. `tests/test_op3_pose.py` checks the margin.
+"default": ROBOTIS's software limits (ROBOTIS_LIMITS: hip pitch +-0.4 pi, knee [-0.7 pi, 0.1 pi],
+ankle pitch +-0.45 pi, shoulder pitch +-0.5 pi, head tilt +-0.5 pi), widened only where the paper's
+initial poses (hip heights 0.12-0.19 m, Sec. 7.2) do not fit, and there only on the side they
+need. The upright squat with the CoM over the feet needs, at hip 0.12 m (rear foot, sl = 0.5 fl),
+hip flexion 1.758 rad (ROBOTIS 1.257), knee flexion 2.304 rad (ROBOTIS 2.199) and ankle
+dorsiflexion 1.413 rad (ROBOTIS 1.414, no room left to move); under ROBOTIS's ranges the poses
+exist only from a hip height of 0.176 m. Each of these three bounds is the deepest initial pose of
+the Fig. 6-9 sweeps and the lifting tasks (0 to 1.5 kg, both step lengths) plus POSE_MARGIN,
+rounded up to 0.01 rad: hip flexion 1.86 rad (0.59 pi), knee flexion 2.41 rad (0.77 pi), ankle
+dorsiflexion 1.52 rad (0.48 pi). The shoulder keeps ROBOTIS's +-0.5 pi: the arms-forward pose needs
+exactly +pi/2, at that bound. With it and the arm orientation bound (eq. 16, Phi >= -pi/4), the
+trunk pitches forward by at most pi/4 plus what the shoulder's lower side allows.
+`tests/test_op3_pose.py` checks the margin.
+
+"wide": the ranges the project used before (issue 13), kept for comparison: hip flexion 0.65 pi,
+knee flexion 0.8 pi, ankle dorsiflexion 0.5 pi, shoulder pitch +-0.9 pi (the URDF's placeholder).
+With them the BSB solutions pitched the trunk forward by 1.35-2.04 rad, the hips at 0.65 pi.
 """
+JOINT_LIMITS = LIMITS["default"]
+
+
+def joint_limits(limits: str = "default") -> dict[str, tuple[float, float]]:
+    """The joint ranges of a variant of LIMITS; ValueError for an unknown name."""
+    if limits not in LIMITS:
+        raise ValueError(f"limits must be one of {', '.join(LIMITS)}, not {limits!r}")
+    return LIMITS[limits]
+
 
 # Planar inertials (mass kg, CoM (x, z) m in the parent joint's frame, Iyy kg m^2 about the CoM),
 # from shared/op3/op3_params.json: links of the ROBOTIS URDF, lumped per planar segment where
@@ -126,6 +166,47 @@ _LATERAL = {"arm": 0.0885, "leg": 0.054}
 _TORSO_BOX = ((-0.06, 0.035), (-0.05, 0.14), 0.13)  # x range, z range, width
 
 
+@dataclass(frozen=True)
+class Capsule:
+    """A segment `ends` (two (x, z) points in the joint's frame, m) swept by a disc of `radius`."""
+
+    name: str
+    joint: str
+    link: str
+    ends: tuple[tuple[float, float], tuple[float, float]]
+    radius: float
+
+
+OBJECT_RADIUS = 0.04
+TORSO = Capsule("torso", "base_pitch", "body_link", ((-0.0125, 0.04), (-0.0125, 0.09)), 0.045)
+"""The chest above the hip servos: the capsule that fits the torso box's depth (x -0.06 to 0.035 m)
+and clears the thighs' hip ends (0.0697 m from its lower end, 0.067 m the sum of radii), so a thigh
+meets it only when the hip flexes past about 110 degrees."""
+HEAD = Capsule("head", "head_tilt", "head_link", ((0.005, 0.03), (0.005, 0.03)), 0.05)
+
+
+def _side(side: str) -> dict[str, Capsule]:
+    return {
+        "thigh": Capsule(f"{side}_thigh", f"{side}_hip_pitch", f"{side}_thigh_link", ((0.0, 0.0), KNEE_ORIGIN),
+                         0.022),
+        "shank": Capsule(f"{side}_shank", f"{side}_knee", f"{side}_shank_link", ((0.0, 0.0), ANKLE_ORIGIN),
+                         0.02),
+        "arm": Capsule(f"{side}_arm", f"{side}_sho_pitch", f"{side}_arm_link", ((0.0, 0.0), HAND_IN_ARM), 0.02),
+    }
+
+
+CAPSULES = {side: _side(side) for side in ("r", "l")}
+OBJECT = Capsule("object", "r_sho_pitch", "object_link", (HAND_IN_ARM, HAND_IN_ARM), OBJECT_RADIUS)
+"""The object's section in the plane, at the hands (both arms share their angle, eq. 16). In the URDF
+it is a cylinder across the hands on a link of its own, `object_link`, fixed at the right hand."""
+
+
+
+def all_capsules() -> tuple[Capsule, ...]:
+    """Every collision primitive of the robot and the object, once each."""
+    return (TORSO, HEAD, *(c for side in CAPSULES.values() for c in side.values()), OBJECT)
+
+
 def lump(parts) -> tuple[float, np.ndarray, float]:
     """Mass, CoM and Iyy about the CoM of rigidly joined planar parts [(mass, (x, z), Iyy), ...]."""
     mass = sum(m for m, _, _ in parts)
@@ -159,6 +240,33 @@ def _visual(shape: str, centre, lateral: float = 0.0) -> str:
     return f'<visual><origin xyz="{_xyz(centre, lateral)}" rpy="0 0 0"/><geometry>{shape}</geometry></visual>'
 
 
+def _collision(shape: str, centre, rpy=(0.0, 0.0, 0.0), lateral: float = 0.0) -> str:
+    return (f'<collision><origin xyz="{_xyz(centre, lateral)}" rpy="{" ".join(f"{a:.9g}" for a in rpy)}"/>'
+            f'<geometry>{shape}</geometry></collision>')
+
+
+def _sphere(radius: float) -> str:
+    return f'<sphere radius="{radius:.9g}"/>'
+
+
+def capsule_collision(capsule: Capsule) -> str:
+    """A capsule as URDF `<collision>` elements: a cylinder along its segment and a sphere at each end."""
+    (ax, az), (bx, bz) = capsule.ends
+    spheres = _collision(_sphere(capsule.radius), (ax, az))
+    length = math.hypot(bx - ax, bz - az)
+    if length == 0.0:
+        return spheres
+    pitch = math.atan2(bx - ax, bz - az)  # turns the cylinder's z axis onto the segment
+    return (_collision(_cylinder(capsule.radius, length), ((ax + bx) / 2, (az + bz) / 2), (0.0, pitch, 0.0))
+            + spheres + _collision(_sphere(capsule.radius), (bx, bz)))
+
+
+def _object_collision() -> str:
+    """The object: a cylinder across the hands (its axis lateral), from the right hand to the left."""
+    return _collision(_cylinder(OBJECT.radius, 2 * _LATERAL["arm"]), (0.0, 0.0), (math.pi / 2, 0.0, 0.0),
+                      _LATERAL["arm"])
+
+
 def _box(dx: float, dy: float, dz: float) -> str:
     return f'<box size="{dx:.9g} {dy:.9g} {dz:.9g}"/>'
 
@@ -181,14 +289,16 @@ def _joint(name: str, kind: str, parent: str, child: str, origin, lateral: float
     return text + "</joint>"
 
 
-def _actuated(name: str, parent: str, child: str, origin, lateral: float = 0.0) -> str:
-    return _joint(name, "revolute", parent, child, origin, lateral, limits=JOINT_LIMITS[name],
-                  effort=TORQUE_LIMIT, velocity=SPEED_LIMIT)
-
-
-def planar_urdf(masses: Masses = "paper") -> str:
-    """The planar OP3 exactly as the solver uses it, as a URDF string (joints in solver order)."""
+def planar_urdf(masses: Masses = "paper", limits: Limits = "default") -> str:
+    """The planar OP3 exactly as the solver uses it, as a URDF string (joints in solver order), with the
+    joint ranges of `limits` and the collision primitives (`Capsule`) of the robot and the object."""
     seg = segment_inertials(masses)
+    ranges = joint_limits(limits)
+
+    def _actuated(name: str, parent: str, child: str, origin, lateral: float = 0.0) -> str:
+        return _joint(name, "revolute", parent, child, origin, lateral, limits=ranges[name],
+                      effort=TORQUE_LIMIT, velocity=SPEED_LIMIT)
+
     (x0, x1), (z0, z1), width = _TORSO_BOX
     parts = [
         '<?xml version="1.0"?>',
@@ -200,24 +310,28 @@ def planar_urdf(masses: Masses = "paper") -> str:
         _link("base_z_link"),
         _joint("base_pitch", "revolute", "base_z_link", "body_link", (0, 0), limits=(-math.pi, math.pi)),
         _link("body_link", _inertial(*seg["trunk"])
-              + _visual(_box(x1 - x0, width, z1 - z0), ((x0 + x1) / 2, (z0 + z1) / 2))),
+              + _visual(_box(x1 - x0, width, z1 - z0), ((x0 + x1) / 2, (z0 + z1) / 2)) + capsule_collision(TORSO)),
         _joint("torso_bottom_front_fixed", "fixed", "body_link", "torso_bottom_front", (x1, z0)),
         _link("torso_bottom_front"),
         _joint("torso_bottom_back_fixed", "fixed", "body_link", "torso_bottom_back", (x0, z0)),
         _link("torso_bottom_back"),
         _actuated("head_tilt", "body_link", "head_link", HEAD_TILT_ORIGIN),
-        _link("head_link", _inertial(*seg["head"]) + _visual(_box(0.08, 0.09, 0.08), (0.005, 0.03))),
+        _link("head_link", _inertial(*seg["head"]) + _visual(_box(0.08, 0.09, 0.08), (0.005, 0.03))
+              + capsule_collision(HEAD)),
     ]
     for side, sign in (("l", 1.0), ("r", -1.0)):
         leg_y, arm_y = sign * _LATERAL["leg"], sign * _LATERAL["arm"]
         thigh, shank, foot, arm = (f"{side}_{p}_link" for p in ("thigh", "shank", "foot", "arm"))
+        capsules = CAPSULES[side]
         parts += [
             _actuated(f"{side}_hip_pitch", "body_link", thigh, HIP_ORIGIN, leg_y),
             _link(thigh, _inertial(*seg["thigh"])
-                  + _visual(_cylinder(0.022, -KNEE_ORIGIN[1]), (0, KNEE_ORIGIN[1] / 2))),
+                  + _visual(_cylinder(0.022, -KNEE_ORIGIN[1]), (0, KNEE_ORIGIN[1] / 2))
+                  + capsule_collision(capsules["thigh"])),
             _actuated(f"{side}_knee", thigh, shank, KNEE_ORIGIN),
             _link(shank, _inertial(*seg["shank"])
-                  + _visual(_cylinder(0.02, -ANKLE_ORIGIN[1]), (0, ANKLE_ORIGIN[1] / 2))),
+                  + _visual(_cylinder(0.02, -ANKLE_ORIGIN[1]), (0, ANKLE_ORIGIN[1] / 2))
+                  + capsule_collision(capsules["shank"])),
             _actuated(f"{side}_ank_pitch", shank, foot, ANKLE_ORIGIN),
             _link(foot, _inertial(*seg["foot"])
                   + _visual(_box(FOOT_LENGTH, 0.08, 0.01), (SOLE_IN_FOOT[0], SOLE_IN_FOOT[1] + 0.005))),
@@ -225,11 +339,13 @@ def planar_urdf(masses: Masses = "paper") -> str:
             _link(f"{side}_sole"),
             _actuated(f"{side}_sho_pitch", "body_link", arm, SHOULDER_ORIGIN, arm_y),
             _link(arm, _inertial(*seg["arm"])
-                  + _visual(_cylinder(0.02, -HAND_IN_ARM[1]), (HAND_IN_ARM[0], HAND_IN_ARM[1] / 2))),
+                  + _visual(_cylinder(0.02, -HAND_IN_ARM[1]), (HAND_IN_ARM[0], HAND_IN_ARM[1] / 2))
+                  + capsule_collision(capsules["arm"])),
             _joint(f"{side}_hand_fixed", "fixed", arm, f"{side}_hand", HAND_IN_ARM),
             _link(f"{side}_hand"),
         ]
-    parts.append("</robot>")
+    parts += [_joint("object_fixed", "fixed", "r_arm_link", OBJECT.link, HAND_IN_ARM),
+              _link(OBJECT.link, _object_collision()), "</robot>"]
     return "\n".join(parts) + "\n"
 
 

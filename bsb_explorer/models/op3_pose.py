@@ -58,8 +58,9 @@ def _trunk_x_range(stance: DoubleStance, trunk_y: float, soles: list[float]) -> 
 
 
 def initial_pose(hip_height: float, step_length: float = 0.0, mass: float = 0.0,
-                 com_x: float | None = None, description: str = "paper") -> dict:
-    """The initial pose for one BSB point; raises ValueError if it violates a joint limit.
+                 com_x: float | None = None, description: str = "paper", limits: str = "default") -> dict:
+    """The initial pose for one BSB point; raises ValueError if it violates a joint limit of the
+    variant `limits` (`op3.LIMITS`).
 
     Returns {"joint_names", "q" (solver order), "z" (free coordinates), "hip_height",
     "step_length", "mass", "com": [X, Y]}.
@@ -83,7 +84,7 @@ def initial_pose(hip_height: float, step_length: float = 0.0, mass: float = 0.0,
         raise ValueError(f"no upright pose puts the CoM X at {target:.4f} m at hip height {hip_height} m")
     x = brentq(com_x_error, lo, hi, xtol=1e-14, rtol=1e-14)
     q = np.array(stance(free(x), zeros, zeros, soles)[0]).ravel()
-    for name, (low, high) in op3.JOINT_LIMITS.items():
+    for name, (low, high) in op3.joint_limits(limits).items():
         v = q[tree.index(name)]
         if not low <= v <= high:
             raise ValueError(f"pose at hip height {hip_height} m needs {name} = {v:.3f} "

@@ -60,7 +60,7 @@ class _Problem:
     nlp: dict  # kept for the warm-start solver, built when a continuation first needs it
     opts: dict
     spline: UniformBSpline
-    times: np.ndarray  # constraint samples; the alphas live here and are linear in between
+    times: np.ndarray  # constraint samples
     instant: ca.Function
     lift: ca.Function
     lbx: np.ndarray
@@ -70,6 +70,7 @@ class _Problem:
     nz: int
     step_length: float
     description: str
+    limits: str
     build_time_s: float
     _warm: ca.Function | None = None
 
@@ -82,10 +83,10 @@ class _Problem:
         return self._warm
 
 
-_SOLVERS: dict[tuple[float, str], _Problem] = {}
+_SOLVERS: dict[tuple[float, str, str], _Problem] = {}
 
 
-def _build(step_length: float, description: str) -> _Problem:
+def _build(step_length: float, description: str, limits: str) -> _Problem:
     start = time.perf_counter()
     tree, stance, _ = op3_pose.stance_model(description)
     duration = horizon(step_length)
@@ -98,7 +99,7 @@ def _build(step_length: float, description: str) -> _Problem:
     weight_ref = (tree.mass + 1.0) * op3.GRAVITY  # fixed scale of forces, keeps rows well conditioned
 
     times = spline.sample_times(SAMPLES)
-    A = ca.SX.sym("A", na, len(times))
+    A = ca.SX.sym("A", na, n)  # the contact split's control points, on the joints' spline
     b0, b1, b2 = (spline.basis(times, d) for d in range(3))
     # Lifting: the coordinates and rates at every sample are variables of their own, tied to the
     # control points by linear equalities. The Hessian is then block diagonal per sample, which
@@ -106,11 +107,11 @@ def _build(step_length: float, description: str) -> _Problem:
     x = ca.vertcat(ca.vec(P), ca.vec(A))
     lifted = ca.vertcat((b0 @ P).T, (b1 @ P).T, (b2 @ P).T)
     U = ca.SX.sym("U", *lifted.shape)
-    outs = instant.map(len(times))(U[:nz, :], U[nz:2 * nz, :], U[2 * nz:, :], A, m)
+    outs = instant.map(len(times))(U[:nz, :], U[nz:2 * nz, :], U[2 * nz:, :], ca.mtimes(A, ca.DM(b0.T)), m)
     outs = dict(zip(instant.name_out(), outs))
     rows, lo, hi = [ca.vec(U - lifted)], [0.0] * U.numel(), [0.0] * U.numel()
     for k in range(len(times)):
-        rk, lk, hk = formulation.path_rows({key: val[:, k] for key, val in outs.items()}, weight_ref)
+        rk, lk, hk = formulation.path_rows({key: val[:, k] for key, val in outs.items()}, weight_ref, limits)
         rows += rk
         lo += lk
         hi += hk
@@ -137,24 +138,25 @@ def _build(step_length: float, description: str) -> _Problem:
     lbx = np.full((n, nz), -np.inf)
     ubx = np.full((n, nz), np.inf)
     for col, joint in ((head, "head_tilt"), (arm, op3.ARMS[0])):
-        lbx[:, col], ubx[:, col] = op3.JOINT_LIMITS[joint]
+        lbx[:, col], ubx[:, col] = op3.joint_limits(limits)[joint]
     free = np.full(U.numel(), np.inf)
     return _Problem(solver, nlp, opts, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
                     np.r_[lbx.T.ravel(), np.zeros(A.numel()), -free],
                     np.r_[ubx.T.ravel(), np.ones(A.numel()), free], np.array(lo), np.array(hi),
-                    nz, step_length, description, time.perf_counter() - start)
+                    nz, step_length, description, limits, time.perf_counter() - start)
 
 
-def problem(step_length: float = 0.0, description: str = "paper") -> _Problem:
-    """The built NLP for a step length and OP3 description (built once per process)."""
-    key = (round(float(step_length), 9), description)
+def problem(step_length: float = 0.0, description: str = "paper", limits: str = "default") -> _Problem:
+    """The built NLP for a step length, mass set and joint ranges (built once per process)."""
+    key = (round(float(step_length), 9), description, limits)
     if key not in _SOLVERS:
         _SOLVERS[key] = _build(*key)
     return _SOLVERS[key]
 
 
 def _split(prob: _Problem, x) -> tuple[np.ndarray, np.ndarray]:
-    """Control points (n x free coordinates) and alphas (3 x samples) of a decision vector."""
+    """Control points of the free coordinates (n x free coordinates) and of the alphas (3 x n) of a
+    decision vector."""
     n = prob.spline.n_ctrl
     x = np.asarray(x, dtype=float).ravel()
     return x[: n * prob.nz].reshape(prob.nz, n).T, x[n * prob.nz:].reshape(-1, len(formulation.ALPHAS)).T
@@ -165,17 +167,19 @@ def evaluate(prob: _Problem, x, mass: float, times) -> dict[str, np.ndarray]:
     P, A = _split(prob, x)
     times = np.asarray(times, dtype=float)
     b0, b1, b2 = (prob.spline.basis(times, d) for d in range(3))
-    alpha = np.array([np.interp(times, prob.times, a) for a in A])
+    alpha = A @ b0.T
     out = prob.instant.map(len(times))((b0 @ P).T, (b1 @ P).T, (b2 @ P).T, alpha, mass)
     return {k: np.array(v).T for k, v in zip(prob.instant.name_out(), out)}
 
 
 def _cold_start(prob: _Problem, z0) -> np.ndarray:
     P = np.tile(np.asarray(z0, dtype=float), (prob.spline.n_ctrl, 1))
-    return np.r_[P.T.ravel(), np.full(len(formulation.ALPHAS) * len(prob.times), 0.5)]
+    return np.r_[P.T.ravel(), np.full(len(formulation.ALPHAS) * prob.spline.n_ctrl, 0.5)]
 
 
 REPORT_POINTS = 8 * INTERVALS + 1
+RECHECK_REFINE = 10
+"""The re-check grid (a result's `recheck`) is this many times finer than the constraint samples."""
 
 
 def start_bounds(prob: _Problem, z0, initial_rates=None) -> tuple[np.ndarray, np.ndarray]:
@@ -208,10 +212,10 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
             "iterations": 0, "solve_time_s": 0.0, "settings": settings()}
     try:
         pose = op3_pose.initial_pose(condition.hip_height, condition.step_length, condition.mass,
-                                     condition.com_x, condition.description)
+                                     condition.com_x, condition.description, condition.limits)
     except ValueError as err:
         return {**base, "status": "Initial_Pose_Infeasible", "error": str(err)}
-    prob = problem(condition.step_length, condition.description)
+    prob = problem(condition.step_length, condition.description, condition.limits)
     z0 = np.asarray(pose["z"])
     lbx, ubx = start_bounds(prob, z0, initial_rates)
     x0 = _cold_start(prob, z0)
@@ -242,9 +246,12 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
     warm_start = {"x": x.tolist()}
     if keep_multipliers:
         warm_start |= {"lam_x": np.array(sol["lam_x"]).ravel(), "lam_g": np.array(sol["lam_g"]).ravel()}
+    fine = np.linspace(0.0, prob.spline.duration, RECHECK_REFINE * (len(prob.times) - 1) + 1)
+    recheck = formulation.bound_excess(evaluate(prob, x, condition.mass, fine), weight, condition.limits)
     return {
         **base,
         "velocity": float(values["com_vel"][0, 0]) if success else None,
+        "recheck": {"grid_points": fine.size, **recheck},
         "success": success, "status": stats["return_status"], "iterations": int(stats["iter_count"]),
         "solve_time_s": elapsed,
         "active": formulation.active_flags(evaluate(prob, x, condition.mass, prob.spline.sample_times(SAMPLES)),
@@ -269,6 +276,6 @@ def resample(result: dict, points: int | None = None) -> dict:
     """The trajectory of a solved result at `points` equally spaced times, or at the NLP's
     constraint samples when `points` is None (for checks and the viewer)."""
     condition = Op3Condition(**result["condition"])
-    prob = problem(condition.step_length, condition.description)
+    prob = problem(condition.step_length, condition.description, condition.limits)
     times = prob.times if points is None else np.linspace(0.0, prob.spline.duration, points)
     return formulation.trajectory(evaluate(prob, result["warm_start"]["x"], condition.mass, times), times)

@@ -12,12 +12,14 @@ import math
 import casadi as ca
 import numpy as np
 
-from bsb_explorer.models import op3, op3_pose
+from bsb_explorer.models import op3, op3_collision, op3_pose
 from bsb_explorer.problems.op3_settings import STRAIGHT_KNEE
 
 ALPHAS = ("alpha1", "alpha2", "alpha5")
 """The contact distribution's variables (eq. 4-5): foot 1's share of the normal force, its friction
 as a fraction of the cone, and its CoP along the sole."""
+COLLISION_SCALE = 0.05
+"""Length (m) the collision clearances are divided by in the NLP's rows, so they are of order one."""
 ACTIVE_TOL = 1e-4
 """Slack below which a limit counts as binding, relative to the bound (forces: to the weight)."""
 
@@ -70,6 +72,7 @@ def instant(step_length: float, description: str) -> ca.Function:
     hdot = moment_about(c, r1, f1, m1) + moment_about(c, r2, f2, m2)  # rate of H about the CoM
     actuated = [tree.index(n) for n in op3.ACTUATED_JOINTS]
     clearance = [motion.frame(f)[0][1] for f in op3.CLEARANCE_FRAMES]
+    collision = collision_clearances(tree, motion)
     outputs = {
         "q": q, "qd": qd, "qdd": qdd, "cos_knee": cos_knee,
         "tau": ca.vertcat(*[tau[i] for i in actuated]),
@@ -77,13 +80,24 @@ def instant(step_length: float, description: str) -> ca.Function:
         "force1": ca.vertcat(*f1), "force2": ca.vertcat(*f2), "moment1": m1, "moment2": m2,
         "com": ca.vertcat(*c), "com_vel": ca.vertcat(*cd), "com_acc": ca.vertcat(*cdd),
         "L": ca.vertcat(*linear), "H": angular, "Hdot": hdot, "clearance": ca.vertcat(*clearance),
+        "collision": ca.vertcat(*collision),
     }
     return ca.Function("op3_instant", [z, zd, zdd, alpha, m], list(outputs.values()),
                        ["z", "zd", "zdd", "alpha", "m"], list(outputs.keys()))
 
 
-def path_rows(out: dict, weight: float):
-    """Sampled path constraints g with bounds: (rows, lower, upper) as lists."""
+def collision_clearances(tree, motion) -> list:
+    """The collision clearances (`models.op3_collision.clearances`, m, in its NAMES order) of a
+    `dynamics.tree.Motion` of the OP3, as CasADi expressions: the instant function's `collision`."""
+    def place(joint: str, local):
+        return motion.body_point(tree.index(joint), local)[0]
+
+    return op3_collision.clearances(place, ca.fmin, ca.fmax, ca.sqrt)
+
+
+def path_rows(out: dict, weight: float, limits: str = "default"):
+    """Sampled path constraints g with bounds: (rows, lower, upper) as lists. `limits` names the leg
+    joints' ranges (`models.op3.LIMITS`); the collision clearances (`out["collision"]`) stay >= 0."""
     rows, lo, hi = [], [], []
 
     def add(expr, lower, upper):
@@ -101,15 +115,44 @@ def path_rows(out: dict, weight: float):
     add(speed, -1.0, 1.0)
     add(tau + speed, -1.0, 1.0)  # the hexagon: motoring quadrants cut by stall-to-no-load lines
     legs = [n for side in op3_pose.STANCE_ORDER for n in op3.LEGS[side]]
-    add(ca.vertcat(*[out["q"][names.index(n)] for n in legs]),
-        [op3.JOINT_LIMITS[n][0] for n in legs], [op3.JOINT_LIMITS[n][1] for n in legs])
+    ranges = op3.joint_limits(limits)
+    add(ca.vertcat(*[out["q"][names.index(n)] for n in legs]), [ranges[n][0] for n in legs],
+        [ranges[n][1] for n in legs])
     add(out["cos_knee"], -1.0, math.cos(STRAIGHT_KNEE))
     ft2, fn2 = out["force2"][0] / weight, out["force2"][1] / weight
     m2 = out["moment2"] / weight
     add(ca.vertcat(fn2, ft2 + op3.MU * fn2, op3.MU * fn2 - ft2, m2 - op3.SOLE_HEEL * fn2, op3.SOLE_TOE * fn2 - m2),
         0.0, ca.inf)
     add(out["clearance"], 0.0, ca.inf)
+    add(out["collision"] / COLLISION_SCALE, 0.0, ca.inf)
     return rows, lo, hi
+
+
+def bound_excess(values: dict, weight: float, limits: str = "default") -> dict[str, float]:
+    """How far each path constraint exceeds its bound over the instant function's outputs `values`
+    (rows are times), relative to the bound (0 or less: it holds): torques and speeds to their
+    limits, the hexagon to 1, joint ranges to their width, normal force, friction and CoP (as a
+    moment, the whole weight at the toe) to the weight, and the collision clearances to
+    COLLISION_SCALE. Both feet are checked, foot 1's through its alphas."""
+    names = list(op3.JOINT_NAMES)
+    tau = values["tau"] / op3.TORQUE_LIMIT
+    speed = values["qd"][:, [names.index(n) for n in op3.ACTUATED_JOINTS]] / op3.SPEED_LIMIT
+    out = {"torque": np.abs(tau).max() - 1.0, "speed": np.abs(speed).max() - 1.0,
+           "hexagon": np.abs(tau + speed).max() - 1.0}
+    ranges = op3.joint_limits(limits)
+    out["joint_range"] = max(float(np.max(np.maximum(lo - values["q"][:, names.index(n)],
+                                                     values["q"][:, names.index(n)] - hi))) / (hi - lo)
+                             for n, (lo, hi) in ranges.items())
+    out["normal"] = out["friction"] = out["cop"] = -np.inf
+    for p in (1, 2):
+        (ft, fn), moment = values[f"force{p}"].T, values[f"moment{p}"][:, 0]
+        out["normal"] = max(out["normal"], float(np.max(-fn)) / weight)
+        out["friction"] = max(out["friction"], float(np.max(np.abs(ft) - op3.MU * fn)) / weight)
+        cop = np.maximum(moment - op3.SOLE_TOE * fn, op3.SOLE_HEEL * fn - moment)
+        out["cop"] = max(out["cop"], float(np.max(cop)) / (weight * op3.SOLE_TOE))
+    out["collision"] = -float(np.min(values["collision"])) / COLLISION_SCALE
+    out["ground"] = -float(np.min(values["clearance"])) / COLLISION_SCALE
+    return {k: float(v) for k, v in out.items()}
 
 
 def active_flags(values: dict, weight: float) -> dict[str, bool]:

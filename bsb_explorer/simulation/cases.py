@@ -10,13 +10,14 @@ from bsb_explorer.simulation.mjcf import PlanarSpec, Variant
 
 def robot(condition: ReducedCondition | Op3Condition | LiftingCondition) -> PlanarSpec:
     """The simulated robot of a condition: the reduced mechanism on its support, or the OP3 of its
-    description (a lifting task's is the paper's) holding the condition's object."""
+    description (a lifting task's is the paper's) and joint ranges holding the condition's object."""
     if condition.model == "reduced":
         from bsb_explorer.problems.reduced_bsb import reduced_problem
 
         mech = reduced_problem().mech
         return robots.reduced_spec(mech, condition.mass, condition.bos_scale * mech.bos_ref)
-    return robots.op3_spec(condition.mass, getattr(condition, "description", "paper"))
+    return robots.op3_spec(condition.mass, getattr(condition, "description", "paper"),
+                           getattr(condition, "limits", "default"))
 
 
 def simulate_reduced(condition: ReducedCondition, velocity_scale: float, variant: Variant = "ideal",

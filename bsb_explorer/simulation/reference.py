@@ -154,7 +154,7 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
     bsb = bsb or op3_bsb.solve_op3(condition)
     if not bsb["success"]:
         raise ValueError(f"no BSB for this condition ({bsb['status']}): nothing to push against")
-    prob = op3_bsb.problem(condition.step_length, condition.description)
+    prob = op3_bsb.problem(condition.step_length, condition.description, condition.limits)
     times = servo_times(prob.spline.duration)
     boundary = op3_bsb.evaluate(prob, bsb["warm_start"]["x"], condition.mass, times)
     qdot0 = k * boundary["qd"][0]

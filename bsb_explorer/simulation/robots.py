@@ -64,7 +64,7 @@ def reduced_spec(mech: ReducedMechanism, m_object: float, bos: float) -> PlanarS
     )
 
 
-def op3_spec(m_object: float, description: str = "paper") -> PlanarSpec:
+def op3_spec(m_object: float, description: str = "paper", limits: str = "default") -> PlanarSpec:
     """The sagittal OP3 of the BSB NLP holding `m_object` split at the hands."""
     from bsb_explorer.models import op3, op3_pose
 
@@ -90,5 +90,6 @@ def op3_spec(m_object: float, description: str = "paper") -> PlanarSpec:
             Geom(f"{s}_arm", arm, "capsule", (0.0, 0.0), tree.frames[f"{s}_hand"].origin, LIMB_RADIUS, 2 * lateral[s]),
         ]
     actuated = list(op3.ACTUATED_JOINTS)
+    ranges = op3.joint_limits(limits)
     return PlanarSpec(name="op3", joints=tree.joints, actuated=actuated, soles=soles, geoms=geoms,
-                      point_masses=point_masses, limits={n: op3.JOINT_LIMITS[n] for n in actuated}, friction=op3.MU)
+                      point_masses=point_masses, limits={n: ranges[n] for n in actuated}, friction=op3.MU)
