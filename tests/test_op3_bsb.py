@@ -21,7 +21,7 @@ FINE = 761
 EQ_TOL = 1e-8
 SOLVER_TOL = 1e-6
 BETWEEN_SAMPLES = 0.08  # relative bulge allowed between samples (see op3_bsb.SAMPLES)
-PENETRATION_TOL = 1e-4  # m, between samples
+PENETRATION_TOL = 5e-4  # m between samples: 1 % of COLLISION_SCALE, the bound of the re-check
 
 
 CONDITIONS = [
@@ -147,7 +147,7 @@ def test_a_cold_start_does_not_stop_short_of_its_neighbours():
     """Cold starts along hip height give a smooth boundary: the middle one (the shipped database's one
     outlier before the objective-change test) lies within 2e-3 m/s of its neighbours' mean."""
     solved = [op3_bsb.solve_op3(Op3Condition(mass=0.0, hip_height=h, step_length=0.0)) for h in (0.17, 0.1725, 0.175)]
-    assert all(r["status"] == "Solve_Succeeded" for r in solved), [r["status"] for r in solved]
+    assert all(r["success"] for r in solved), [r["status"] for r in solved]
     low, mid, high = (r["velocity"] for r in solved)
     assert mid == pytest.approx((low + high) / 2, abs=2e-3)
 

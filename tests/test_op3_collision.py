@@ -36,8 +36,9 @@ def keeps_apart(model, geom, pair) -> bool:
 
 
 def penetrations(urdf: str, trajectory: dict) -> tuple[float, float]:
-    """(smallest distance between primitives the model keeps apart, lowest point of the hands and the
-    object above the ground) over the trajectory's times, by coal on the URDF."""
+    """(smallest distance between primitives the model keeps apart, height of their lowest point above
+    the ground) over the trajectory's times, by coal on the URDF. The shanks' ankle ends sit 10.5 mm
+    above the soles by construction, so every primitive is checked against the ground."""
     model, geom, data, gdata = geometry(urdf)
     worst, ground = math.inf, math.inf
     for q in trajectory["q"]:
@@ -45,10 +46,9 @@ def penetrations(urdf: str, trajectory: dict) -> tuple[float, float]:
         worst = min(worst, min(r.min_distance for r in gdata.distanceResults))
         pin.updateGeometryPlacements(model, data, geom, gdata)
         for k, g in enumerate(geom.geometryObjects):
-            if g.name.startswith(("object_link", "r_arm_link", "l_arm_link")):
-                centre = gdata.oMg[k].translation[2]
-                radius = g.geometry.radius
-                ground = min(ground, centre - radius)
+            # a capsule's lowest point is one of its end spheres'; the object's cylinder lies level
+            if type(g.geometry).__name__ == "Sphere" or g.name.startswith("object_link"):
+                ground = min(ground, gdata.oMg[k].translation[2] - g.geometry.radius)
     return worst, ground
 
 

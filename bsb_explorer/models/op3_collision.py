@@ -41,9 +41,9 @@ SPHERE_PAIRS = (
 """A ball (the object, the head) against a capsule (one row each): the object against both legs and
 the torso, the head against both legs (the knees) and against the chest (it bounds the head tilt
 tighter than its +-pi/2 range)."""
-GROUND = (op3.OBJECT, op3.CAPSULES["r"]["arm"])
-"""Primitives kept above the ground by their far end: the object and a hand (both hands share their
-height in the plane)."""
+GROUND = ((op3.OBJECT, 0), (op3.CAPSULES["r"]["arm"], 1), (op3.HEAD, 0), (op3.TORSO, 0), (op3.TORSO, 1))
+"""(primitive, end) kept above the ground: the object, a hand (both hands share their height in the
+plane), the head and both ends of the chest (a trunk leaning far back would put them below it)."""
 
 
 def _sub(a, b):
@@ -64,7 +64,7 @@ def _rows() -> tuple[tuple[str, op3.Capsule, int, op3.Capsule | None], ...]:
     capsule's segment, or against the ground where the target is None."""
     rows = [(f"{p.name}{i}-{q.name}", p, i, q) for a, b in CAPSULE_PAIRS for p, q in ((a, b), (b, a)) for i in (0, 1)]
     rows += [(f"{ball.name}-{b.name}", ball, 0, b) for ball, b in SPHERE_PAIRS]
-    rows += [(f"{c.name}-ground", c, 1, None) for c in GROUND]
+    rows += [(f"{c.name}{end}-ground", c, end, None) for c, end in GROUND]
     return tuple(rows)
 
 
@@ -95,4 +95,4 @@ def settings() -> dict:
     return {"capsules": {c.name: {"joint": c.joint, "ends": c.ends, "radius": c.radius} for c in op3.all_capsules()},
             "capsule_pairs": [[a.name, b.name] for a, b in CAPSULE_PAIRS],
             "sphere_pairs": [[a.name, b.name] for a, b in SPHERE_PAIRS],
-            "ground": [c.name for c in GROUND]}
+            "ground": [[c.name, end] for c, end in GROUND]}
