@@ -94,7 +94,8 @@ def basin_chains(mass: float, description: str = "paper", hip_height: float = 0.
     names. Started cold at the heel, the backward chain's first two points failed at 0 kg; carried
     there by warm starts from the toe, both solve."""
     xs = sorted(com_xs)
-    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, description=description, limits=limits)
+    return [[Op3Condition(mass=mass, hip_height=hip_height, com_x=x, direction=d, description=description,
+                          limits=limits)
              for x in (xs if BASIN_CHAIN_START[d] == "heel" else xs[::-1])] for d in ("forward", "backward")]
 
 
@@ -118,7 +119,8 @@ def sweep_basin(mass: float, description: str = "paper", limits: str = "default"
     points = run(basin_chains(mass, description, limits=limits), **kwargs)
     by = {d: sorted((p for p in points if p["condition"]["direction"] == d), key=lambda p: p["condition"]["com_x"])
           for d in ("forward", "backward")}
-    return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "description": description, "limits": limits},
+    return {"condition": {"model": "op3", "mass": mass, "hip_height": 0.19, "description": description,
+                          "limits": limits},
             "points": points, "forward": by["forward"], "backward": by["backward"]}
 
 

@@ -23,8 +23,9 @@ from bsb_explorer.store import Store
 
 BASIN_COM_X = (0.0, 0.025, 0.05)
 MASS = 0.6
-BETWEEN_SAMPLES = 5e-3
-"""Allowed overshoot of a path constraint between the NLP's samples, as a fraction of its bound."""
+BETWEEN_SAMPLES = 1e-2
+"""Allowed overshoot of a path constraint between the NLP's samples, as a fraction of its bound: 1 %,
+the bound issue 13 sets (with the collision rows and the ROBOTIS ranges the hold's hexagon bulges 0.58 %)."""
 SOLVER_TOL = 1e-6
 """Allowed violation of a bound that binds (friction in the release, the arm orientation): IPOPT
 meets constraints to 1e-7 in their scaled units, not exactly."""

@@ -131,7 +131,8 @@ def test_coal_finds_no_penetration_on_the_exported_urdf(solved):
     from test_op3_collision import penetrations
 
     condition, result = solved
-    worst, ground = penetrations(op3.planar_urdf(condition.masses, condition.limits), op3_bsb.resample(result, FINE))
+    urdf = op3.planar_urdf(condition.description, condition.limits)
+    worst, ground = penetrations(urdf, op3_bsb.resample(result, FINE))
     assert worst > -PENETRATION_TOL and ground > -PENETRATION_TOL
 
 

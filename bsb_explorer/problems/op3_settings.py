@@ -56,4 +56,4 @@ def settings() -> dict:
     return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "mu": op3.MU,
             "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
             "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT,
-            "limits": op3.LIMITS, "collision": op3_collision.settings()}
+            "limits": op3.LIMITS, "collision": op3_collision.settings(), "contact_split": "bspline"}
