@@ -35,7 +35,7 @@ def ok(point: dict | None) -> bool:
 
 def height_tables(store: Store, step_length: float) -> list[str]:
     """Fig. 6 (every second hip height), Fig. 7, the critical mass and Fig. 8 (every fourth)."""
-    fixed = {"step_length": step_length, "direction": "forward", "description": "paper",
+    fixed = {"step_length": step_length, "direction": "forward", "description": "paper", "limits": "default",
              "com_x": None}  # None: not the basin's points, which share hip height 0.19 m
     points = store.points("op3", fixed, order_by=("hip_height", "mass"), axes=("hip_height", "mass", "com_y0"))
     at = {(round(p["hip_height"], 4), round(p["mass"], 1)): p for p in points}
@@ -91,7 +91,8 @@ def basin_table(store: Store) -> list[str]:
     for mass in BASIN_MASSES:
         for direction in ("backward", "forward"):
             pts = store.points("op3", {"mass": mass, "hip_height": 0.19, "step_length": 0.0, "direction": direction,
-                                       "description": "paper"}, order_by="com_x", axes=("com_x",))
+                                       "description": "paper", "limits": "default"},
+                               order_by="com_x", axes=("com_x",))
             columns[(mass, direction)] = {round(p["com_x"], 4): p for p in pts if p["com_x"] is not None}
             com_x |= set(columns[(mass, direction)])
     rows = [[f"{x:+.4f}", *(_cell(c[x]["velocity"] if x in c and c[x]["success"] else None) for c in columns.values())]

@@ -115,6 +115,19 @@ def test_inequalities_bulge_little_between_samples(solved):
     assert max(slacks.values()) < BETWEEN_SAMPLES, slacks
 
 
+def test_the_results_recheck_is_the_fine_grid_excess(solved):
+    """`result["recheck"]` (what `solve op3 --json` prints) is the worst excess on a grid ten times finer
+    than the samples, the same as this file's own reading of the trajectory there."""
+    condition, result = solved
+    check = result["recheck"]
+    assert check["grid_points"] == 10 * (len(op3_bsb.problem(condition.step_length).times) - 1) + 1
+    mine = inequality_slacks(condition, op3_bsb.resample(result, check["grid_points"]))
+    for key in ("torque", "speed", "hexagon"):
+        assert check[key] == pytest.approx(mine[key], abs=1e-9)
+    assert check["cop"] == pytest.approx(max(v for k, v in mine.items() if k.endswith(" cop")), abs=1e-9)
+    assert max(v for k, v in check.items() if k != "grid_points") < BETWEEN_SAMPLES, check
+
+
 def test_other_body_points_stay_above_ground(solved):
     condition, result = solved
     model = op3.build_model(condition.description)

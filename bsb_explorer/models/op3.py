@@ -13,6 +13,10 @@ left hip, knee and shoulder and the right ankle of this model turn the other way
 In this convention hip flexion, ankle dorsiflexion (toe up) and swinging the hand forward are
 positive, knee flexion is negative, and the arms point forward and horizontal at q = pi/2.
 
+Collision primitives (`Capsule`: chest, head, thighs, shanks, arms and the object at the hands) are
+fixed in their joints' frames; `planar_urdf` writes them as `<collision>` elements and
+`op3_collision` gives their planar clearances, which the NLPs keep non-negative.
+
 Masses: the ROBOTIS URDF totals 3.147 kg. `masses="paper"` (default) scales the links of each group
 uniformly (mass and inertia, CoM kept) to the paper's breakdown: torso with head 1.74 kg, each arm
 0.23 kg, each leg 0.59 kg (hip servos, thigh, shank, foot), 3.38 kg in all. `masses="urdf"` keeps

@@ -5,7 +5,8 @@ problem uses exist), copied into the user data folder under the digest of its te
 named `file-<digest>` wherever a condition's `description` names the project's own descriptions ("paper",
 "urdf"). The name goes into the condition, hence into the storage key, so results of different
 descriptions never mix, and worker processes load the same text from the copy. Only the masses,
-inertias and link geometry come from the file: joint, torque and speed limits stay the project's.
+inertias and link geometry come from the file: joint, torque and speed limits and the collision
+primitives (`op3.Capsule`) stay the project's.
 """
 
 from __future__ import annotations

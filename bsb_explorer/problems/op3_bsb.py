@@ -12,9 +12,11 @@ Formulation (why, where it departs from a plain reading of the paper):
   foot p = 2 (left, X = sl) takes the rest, so the centroidal equations hold exactly, and its
   wrench is bounded: Fn >= 0, |Ft| <= mu Fn, CoP on its sole (eq. 7-8). The alphas are cubic
   B-splines too, their control points in [0, 1], so by the convex hull they stay in [0, 1].
-- Path constraints (hexagonal torque-velocity limits, leg joint limits, foot 2's wrench, other body
-  points above the ground, eq. 6, 7, 8, 14) are sampled `SAMPLES` times inside every knot
-  interval, never only at knots; bounds that are linear in the control points (head and arm
+- Path constraints (hexagonal torque-velocity limits, leg joint limits of the condition's `limits`,
+  foot 2's wrench, other body points above the ground, eq. 6, 7, 8, 14, and the collision
+  clearances of `models.op3_collision`) are sampled `SAMPLES` times inside every knot interval,
+  never only at knots; every result's `recheck` measures them on a grid RECHECK_REFINE times
+  finer. Bounds that are linear in the control points (head and arm
   ranges, arm orientation in [-pi/4, pi/2], eq. 16) hold everywhere through the convex hull.
 - Final static equilibrium (eq. 15): CoM velocity and acceleration zero at T, CoM X within a foot
   length centred on the base of support.
