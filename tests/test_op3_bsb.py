@@ -20,7 +20,7 @@ from bsb_explorer.problems import op3_bsb
 FINE = 761
 EQ_TOL = 1e-8
 SOLVER_TOL = 1e-6
-BETWEEN_SAMPLES = 0.08  # relative bulge allowed between samples (see op3_bsb.SAMPLES)
+BETWEEN_SAMPLES = 0.01  # relative bulge allowed between samples: issue 13's 1 % (see op3_settings.SAMPLES)
 PENETRATION_TOL = 5e-4  # m between samples: 1 % of COLLISION_SCALE, the bound of the re-check
 
 

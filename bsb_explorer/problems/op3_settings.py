@@ -11,12 +11,14 @@ from bsb_explorer.models import op3, op3_collision
 
 DEGREE = 3
 INTERVALS = 10
-SAMPLES = 4
-"""Constraint samples per knot interval (at 0, 1/4, 1/2 and 3/4 of it, plus t = T). Between them
-the limits can be exceeded a little: on a fine grid we measured up to about 4 % of a torque or
-speed bound and 5 % of the CoP bound (as a moment, relative to the whole weight at the toe);
-tests/test_op3_bsb.py holds 8 %. Six samples halve that, cost twice the time and give about 2 %
-less velocity."""
+SAMPLES = 8
+"""Constraint samples per knot interval (at k/8 of it, plus t = T). Between them the limits can be
+exceeded a little: every result's `recheck` measures it on a grid ten times finer. With 4 samples
+(and the contact split a B-spline) the first 112 points of the suite (hip 0.12-0.13 m) exceeded a
+speed bound by up to 4.4 %, the hexagon by 4.2 %, the CoP bound (as a moment, the whole weight at
+the toe) by 5.8 % and a torque bound by 1.4 %; on the three worst of them 8 samples leave at most
+0.64 % (speed), 0.45 % (hexagon), 0.21 % (CoP), 0.18 % (torque), within issue 13's 1 %, and move the
+BSB by 0.2 % or less. tests/test_op3_bsb.py holds 1 %."""
 STRAIGHT_KNEE = 0.02
 """Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
 IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
