@@ -64,7 +64,7 @@ def recheck_op3(condition: Op3Condition, traj: dict) -> dict[str, float]:
     weight = (op3_pose.stance_model(condition.description)[0].mass + condition.mass) * op3.GRAVITY
     out = {"torque": np.abs(tau).max() - 1, "speed": np.abs(qd).max() - 1, "hexagon": np.abs(tau + qd).max() - 1}
     limits = [(q[:, op3.JOINT_NAMES.index(n)] - lo, hi - q[:, op3.JOINT_NAMES.index(n)])
-              for n, (lo, hi) in op3.JOINT_LIMITS.items()]
+              for n, (lo, hi) in op3.joint_limits(condition.limits).items()]
     out["joint_range"] = -min(float(np.min(s)) for pair in limits for s in pair)
     arm = q[:, op3.JOINT_NAMES.index("base_pitch")] + q[:, op3.JOINT_NAMES.index("r_sho_pitch")] - math.pi / 2
     out["arm_orientation"] = max(np.max(-math.pi / 4 - arm), np.max(arm - math.pi / 2))
