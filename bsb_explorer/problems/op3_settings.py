@@ -16,9 +16,11 @@ SAMPLES = 8
 exceeded a little: every result's `recheck` measures it on a grid ten times finer. With 4 samples
 (and the contact split a B-spline) the first 112 points of the suite (hip 0.12-0.13 m) exceeded a
 speed bound by up to 4.4 %, the hexagon by 4.2 %, the CoP bound (as a moment, the whole weight at
-the toe) by 5.8 % and a torque bound by 1.4 %; on the three worst of them 8 samples leave at most
-0.64 % (speed), 0.45 % (hexagon), 0.21 % (CoP), 0.18 % (torque), within issue 13's 1 %, and move the
-BSB by 0.2 % or less. tests/test_op3_bsb.py holds 1 %."""
+the toe) by 5.8 % and a torque bound by 1.4 %. With 8, on 448 points of the suite (hip 0.1375-0.1865
+m, both step lengths), 368 stay within issue 13's 1 %; 80, nearly all at sl = 0.5 fl, exceed it, up to
+5.3 % of the hexagon, 2.7 % of the CoP bound, 1.25 % of a speed bound, 0.9 % of friction (torque
+0.3 %, collision clearance 0.06 mm), and one (sl = 0.5 fl, hip 0.183 m, 0.3 kg) puts a leg out of
+reach between samples (NaN on the fine grid). tests/test_op3_bsb.py holds 1 % on two conditions."""
 STRAIGHT_KNEE = 0.02
 """Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
 IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
