@@ -1,11 +1,12 @@
-"""Lifting trajectory optimisation (paper Sec. 8): build and solve time of each phase, and the outcome.
+"""Lifting trajectory optimisation (paper Sec. 8): every local optimum of each task, timed.
 
-Run: python benchmarks/lifting.py [--mass 0.6] [--json results.json] [--probe 0.0 0.2 0.4]
+Run: python benchmarks/lifting.py [--mass 0.6] [--json results.json]
 Solves the lift-and-hold with the BSB threshold and with the CoP margin, and the lift-and-release,
-through the engine (so each result is stamped with its condition and settings hash). BSB points for
-the basins are read from the store (yours or the shipped one) or solved first, and timed.
-`--probe V...`: hold solves with the standing CoM X velocity pinned to each V instead of the
-threshold, to see where the stabilisation stops being feasible against the basin's prediction.
+through the engine (so each result is stamped with its condition and settings hash), and prints the
+optima table of docs/RESULTS.md: per initial guess and knot spacing, the squat-to-stand's cost, the
+CoM X velocity it arrives with, whether that state is inside the threshold's basin and in its hull,
+and whether the stabilisation from it is feasible. The thresholds (each task's phase basin) are
+solved first and timed.
 """
 
 from __future__ import annotations
@@ -14,10 +15,9 @@ import argparse
 import json
 import time
 
-from bsb_explorer import engine, paths, sweeps_op3
+from bsb_explorer import engine
 from bsb_explorer.conditions import LiftingCondition
-from bsb_explorer.problems import lifting
-from bsb_explorer.store import Store
+from bsb_explorer.problems import lifting, lifting_phases
 
 CASES = (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb"))
 
@@ -26,39 +26,32 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mass", type=float, default=0.6)
     parser.add_argument("--json", help="also write the full results to this file")
-    parser.add_argument("--probe", type=float, nargs="*", default=[], help="standing CoM X velocities, m/s")
     args = parser.parse_args()
-    store = Store(paths.readable_db(None), readonly=True)
-    basins = {}
-    for mass in sorted({0.0, args.mass}):
+    for task in ("hold", "release"):
         start = time.perf_counter()
-        points = basins[mass] = sweeps_op3.stored_basin(store, mass) or sweeps_op3.solve_basin(mass)
-        print(f"basin BSB({mass:g} kg), {len(points['com_x'])} CoM X x 2 directions: "
-              f"{time.perf_counter() - start:6.1f} s now, {points['solve_time_s']:6.1f} s of solves when computed")
+        b = lifting.task_basin(task, args.mass)["points"]
+        wall = time.perf_counter() - start
+        print(f"{task} threshold: {len(b['com_x'])} standing poses x 2 directions, {wall:.1f} s; CoM X {b['com_x']}, "
+              f"forward {b['forward']}, backward {b['backward']}")
     results = []
+    print("| task / threshold | guess | knot intervals on [0, T1] | cost (N^2 m^2 s) | CoM X vel. at T1 (m/s) "
+          "| inside basin | in hull | stabilisation | chosen | solve (s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for task, constraint in CASES:
         start = time.perf_counter()
-        condition = LiftingCondition(task=task, mass=args.mass, constraint=constraint)
-        r = engine.solve(condition, inputs={"points": basins[lifting.basin_mass(task, args.mass)]})
+        r = engine.solve(LiftingCondition(task=task, mass=args.mass, constraint=constraint))
         wall = time.perf_counter() - start
-        s = r["standing_state"] or {}
-        print(f"\n{task} / {constraint}: feasible {r['feasible']}, cost {r['cost']:.4f} N^2 m^2 s, "
-              f"CoP range [{r['cop_range'][0]:+.4f}, {r['cop_range'][1]:+.4f}] m, wall {wall:.1f} s")
-        print(f"  standing ({s.get('com')} CoM): x {s.get('com_x'):+.4f} m, xdot {s.get('com_xdot'):+.4f} m/s, "
-              f"inside BSB {s.get('inside_bsb')}, basin velocities at x {s.get('bsb_velocity_range')}")
-        for p in r["phases"]:
-            print(f"  {p['name']:<15} {p['status']:<28} {p['iterations']:4d} it  solve {p['solve_time_s']:6.2f} s  "
-                  f"cost {p['cost']}")
+        for o in r["optima"]:
+            cost = "—" if o["cost"] is None else f"{o['cost']:.4f}"
+            print(f"| {task} / {constraint} | {o['guess']} | {o['intervals']} | {cost} ({o['status']}) "
+                  f"| {o['arrival_com_xdot']:+.4f} | {'yes' if o['inside_basin'] else 'no'} "
+                  f"| {'yes' if o['in_hull'] else 'no'} | {o['stabilisation_status']} | {'yes' if o['chosen'] else ''} "
+                  f"| {o['solve_time_s']:.1f} |")
+        print(f"<!-- {task} / {constraint}: wall {wall:.1f} s -->")
         results.append(r)
-    phases = lifting.built_phases().items()
-    builds = ", ".join(f"{name} x{n}: {phase.build_time_s:.2f} s" for (name, n), phase in phases)
+    built = lifting_phases.built_phases().items()
+    builds = ", ".join(f"{name} x{n}: {ph.build_time_s:.2f} s" for (name, n), ph in built)
     print(f"\nbuilt phase NLPs (name x knot intervals): {builds}")
-    for v in args.probe:
-        r = lifting.solve_task("hold", args.mass, "bsb", basins[args.mass], probe_velocity=v)
-        s = r["standing_state"]
-        print(f"probe xdot(T1) {v:+.3f} m/s: inside BSB {s['inside_bsb'] if s else None}, "
-              + ", ".join(f"{p['name']} {p['status']} (cost {p['cost']})" for p in r["phases"]))
-        results.append(r)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f)

@@ -160,24 +160,51 @@ def _format_summary(rows: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
+def _mass_flag(value: float) -> float:
+    """--mass of the lift commands: an object mass the tasks have a pose for."""
+    from .conditions import LiftingCondition
+
+    return _condition(LiftingCondition, {"mass": value}, {"mass": "--mass"}).mass
+
+
 def cmd_lift(args: argparse.Namespace) -> None:
     from . import engine
     from .conditions import LiftingCondition
 
     condition = _condition(LiftingCondition, {"task": args.task, "mass": args.mass, "constraint": args.constraint},
                            {"task": "task", "mass": "--mass", "constraint": "--constraint"})
-    # the basin's BSB points from the store where it has them (the shipped database does), else solved
-    inputs = resolve(registry.get("lifting").inputs)(_read_store(args.db), condition)
-    result = engine.solve(condition, inputs=inputs)
+    result = engine.solve(condition)
 
     def text() -> str:
         state = result.get("standing_state") or {}
         phases = ", ".join(f"{p['name']}: {p['status']}" for p in result.get("phases", []))
-        return (f"lift {condition.task} ({condition.constraint}, {condition.mass} kg): "
-                f"feasible={result.get('feasible')} "
-                f"cost={result.get('cost')} standing inside BSB={state.get('inside_bsb')}  [{phases}]")
+        rows = [f"  {o['guess']:<13} {o['intervals']:3d} intervals  cost {o['cost']:.4f}  "
+                f"xdot(T1) {o['arrival_com_xdot']:+.4f} m/s  inside basin {o['inside_basin']}  "
+                f"stabilisable {o['stabilisation_feasible']}{'  <- chosen' if o['chosen'] else ''}"
+                for o in result.get("optima", []) if o["cost"] is not None]
+        return "\n".join([f"lift {condition.task} ({condition.constraint}, {condition.mass} kg): "
+                          f"feasible={result.get('feasible')} cost={result.get('cost')} "
+                          f"standing inside BSB={state.get('inside_bsb')}  [{phases}]", *rows])
 
     _emit(result, args.json, text)
+
+
+def cmd_check_basin(args: argparse.Namespace) -> None:
+    from .problems.lifting_basin import check_basin
+
+    try:
+        report = check_basin(args.task, _mass_flag(args.mass))
+    except ValueError as err:  # no basin (or no pose) at this mass
+        raise BadInput(f"--mass: {err}") from None
+
+    def text() -> str:
+        rows = [f"  x {s['com_x']:+.4f} m  xdot {s['com_xdot']:+.4f} m/s  ({s['arrival']})  "
+                f"inside {s['inside_basin']!s:<5}  stabilisable {s['stabilisation_feasible']}"
+                for s in report["samples"]]
+        return "\n".join([f"basin of the {args.task} at {report['mass']} kg: sufficient={report['sufficient']} "
+                          f"tight={report['tight']} (margin {report['margin']} m/s)", *rows])
+
+    _emit(report, args.json, text)
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
@@ -394,11 +421,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mass-step", type=float, default=0.05)
     p.add_argument("--n-ctrl", type=int, default=10, help="B-spline control points per joint")
     p.add_argument("--samples", type=int, default=4, help="constraint samples per knot interval")
-    p = command("lift", cmd_lift, "Lift-and-hold or lift-and-release trajectory optimisation (paper Sec. 6, 8).")
-    p.add_argument("task", choices=["hold", "release"])
-    p.add_argument("--mass", type=float, default=0.6, help="object mass, kg")
-    p.add_argument("--constraint", choices=["bsb", "cop-margin"], default="bsb", help="threshold at T1")
-    p.add_argument("--db", help="the store the basin's BSB points are read from (default: yours or the shipped one)")
+    p = command("lift", cmd_lift, "Lift-and-hold or lift-and-release trajectory optimisation (paper Sec. 6, 8), "
+                "or `lift check-basin`: the threshold at T1 probed with the stabilisation it guards.")
+    lift = p.add_subparsers(dest="task", required=True, parser_class=_Parser)
+    for task in ("hold", "release"):
+        q = lift.add_parser(task, help=f"lift-and-{task}: every local optimum found and the chosen one")
+        q.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+        q.add_argument("--mass", type=float, default=0.6, help="object mass, kg")
+        q.add_argument("--constraint", choices=["bsb", "cop-margin"], default="bsb", help="threshold at T1")
+    q = lift.add_parser("check-basin", help="states inside and just outside the threshold at T1, each with "
+                        "whether its stabilisation is feasible")
+    q.set_defaults(handler=cmd_check_basin)
+    q.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+    q.add_argument("--task", choices=["hold", "release"], required=True)
+    q.add_argument("--mass", type=float, default=0.6, help="object mass, kg")
     p = command("model", cmd_model, "Print a model description.")
     p.add_argument("format", choices=["urdf"])
     p.add_argument("name", choices=["op3"])

@@ -17,7 +17,7 @@ from tqdm import tqdm
 
 from bsb_explorer.analysis.critical import COM_Y_SAMPLE, mass_curve, reading
 from bsb_explorer.conditions import LiftingCondition, Op3Condition, stable_hash, stamp
-from bsb_explorer.problems.lifting import basin_mass, solve_task
+from bsb_explorer.problems.lifting import solve_task
 from bsb_explorer.problems.lifting_settings import STAND_HIP_HEIGHT
 from bsb_explorer.problems.op3_bsb import solve_op3, without_multipliers
 from bsb_explorer.problems.op3_settings import BASIN_CHAIN_START, BASIN_COM_X, HIP_HEIGHTS, settings
@@ -209,14 +209,7 @@ def stored_basin(store, mass: float, com_x: Sequence[float] = BASIN_COM_X,
     return _basin(mass, hip_height, com_x, results)
 
 
-def lifting_inputs(store, condition: LiftingCondition) -> dict:
-    """What a lifting solve reads from the store: its basin's points, when they are all stored."""
-    points = stored_basin(store, basin_mass(condition.task, condition.mass))
-    return {} if points is None else {"points": points}
-
-
-def solve_lifting(condition: LiftingCondition, points: dict | None = None) -> dict:
-    """The lifting family's solve: one task (paper Sec. 8) against the basin of `points`, the stored BSB
-    points (`lifting_inputs`), solved here where none are given."""
-    points = points or solve_basin(basin_mass(condition.task, condition.mass))
-    return solve_task(condition.task, condition.mass, condition.constraint, points)
+def solve_lifting(condition: LiftingCondition) -> dict:
+    """The lifting family's solve: one task (paper Sec. 8), its threshold built from its own
+    stabilisation phase (`problems.lifting_basin`)."""
+    return solve_task(condition.task, condition.mass, condition.constraint)

@@ -694,7 +694,9 @@ class Viewer:
         """Show `result`'s motion in the frames of view key `view`, playing it from the start (and in
         any frame that connects with that key later)."""
         anim = animation_from_result(result, self._urdf)
-        return self._present(anim, {"model": result["model"], "condition": result["condition"]}, view)
+        selected = {"model": result["model"], "condition": result["condition"],
+                    **({"optimum": result["optimum"]} if "optimum" in result else {})}
+        return self._present(anim, selected, view)
 
     def _present(self, anim: Animation, selected: dict, view: str | None) -> Animation:
         with self._lock:

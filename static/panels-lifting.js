@@ -1,5 +1,6 @@
 /* The lifting tasks' panels: Figs. 10, 11 and 13. */
-import { axis, BASE_LAYOUT, COLORS, emptyFigure, layout, SERIES, vline } from "./figures.js";
+import { axis, BASE_LAYOUT, emptyFigure, layout, SERIES, vline } from "./figures.js";
+import { fmt } from "./util.js";
 import { basinOf, basinOverlays, comStateLayout } from "./panels-op3.js";
 
 /** CoM (x, xdot) of a lifting trajectory; `which` picks the total ("com") or the robot-only CoM. */
@@ -33,13 +34,46 @@ function phaseEnd(result) {
   return i > 0 ? tr.t[i] : null;
 }
 
+/** The threshold a lifting result was held to at T1: its linearised phase basin over the CoM X it
+ * was sampled at (half-planes v <= b0 - n00 x, v >= n10 x - b1, -b3 <= x <= b2). */
+function thresholdOf(result, name) {
+  const hp = result?.basin?.half_planes;
+  if (!hp) return [];
+  const [n, b] = [hp.normals, hp.offsets];
+  const xs = [-b[3], b[2]];
+  const hi = xs.map((x) => b[0] - n[0][0] * x);
+  const lo = xs.map((x) => n[1][0] * x - b[1]);
+  return [{ type: "scatter", mode: "lines", name, fill: "toself", fillcolor: "rgba(49,130,189,0.18)",
+    x: [xs[0], xs[1], xs[1], xs[0], xs[0]], y: [hi[0], hi[1], lo[1], lo[0], hi[0]], line: { color: "#3182bd", width: 1.4 },
+    hovertemplate: `${name}<br>CoM X %{x:.3f} m<br>CoM X vel. %{y:.3f} m/s<extra></extra>` }];
+}
+
+// Okabe-Ito, as the page's other series: one colour per initial guess.
+const GUESS_COLORS = { blend: SERIES[6], "quasi-static": SERIES[2], fast: SERIES[1] };
+
+/** Every optimum a lifting result reports, one line each: colour by initial guess, dash by threshold,
+ * width by knot spacing (the chosen one widest). A click plays that optimum in the 3D view. */
+function optimaTraces(result, label, dash, which = "com") {
+  return (result?.optima ?? []).flatMap((o, k) => {
+    if (!o.trajectory?.t?.length) return [];
+    const fine = o.knot_spacing === Math.min(...result.optima.map((r) => r.knot_spacing));
+    const name = `${label} · ${o.guess} · ${o.intervals} int. · cost ${fmt(o.cost, 3)}`
+      + `${o.stabilisation_feasible ? "" : " · not stabilisable"}${o.chosen ? " (chosen)" : ""}`;
+    const style = { color: GUESS_COLORS[o.guess] ?? "#6e7781", dash, width: o.chosen ? 3 : fine ? 1.8 : 1.1 };
+    const shown = { ...result, trajectory: o.trajectory, condition: { ...result.condition, optimum: k },
+      standing_state: { com_x: o.arrival_com_x, com_xdot: o.arrival_com_xdot, inside_bsb: o.inside_basin } };
+    return trajectoryTraces(shown, name, which, style);
+  });
+}
+
 export function fig10(d) {
-  const title = "Fig. 10 · lift-and-hold (0.6 kg) over BSB<sub>(0.6 kg)</sub>";
+  const title = "Fig. 10 · lift-and-hold (0.6 kg) over BSB<sub>(0.6 kg)</sub>: every optimum found";
   const L = d.lifting;
   if (!L) return emptyFigure(title, "no lifting results stored");
   const traces = L.basin6 ? basinOf(L.basin6, 0.6) : [];
-  traces.push(...trajectoryTraces(L.hold, "with the BSB constraint", "com", { color: "#111", width: 2.4 }));
-  traces.push(...trajectoryTraces(L.holdCop, "with a CoP-margin constraint", "com", { color: COLORS.copMargin, width: 2, dash: "dash" }));
+  traces.push(...thresholdOf(L.hold, "threshold at T1 (stabilisation's BSB)"));
+  traces.push(...optimaTraces(L.hold, "BSB", "solid"));
+  traces.push(...optimaTraces(L.holdCop, "CoP margin", "dash"));
   if (L.basin6 && L.z) traces.push(...basinOverlays(d.state, L.basin6, 0, L.z));
   return { data: traces, layout: comStateLayout(title) };
 }

@@ -20,17 +20,21 @@ export const VIEWS = {
 const CAPTIONS = {
   reduced: (c) => `reduced, τ ${fmt(c.torque_scale)}, BoS ${fmt(c.bos_scale)}, ${fmt(c.mass)} kg, ${c.direction}`,
   op3: (c) => `OP3, ${fmt(c.mass)} kg, hip ${fmt(c.hip_height, 4)} m, sl ${fmt(c.step_length, 4)} m, ${c.direction}`,
-  lifting: (c) => `OP3 lift-and-${c.task} with the ${c.constraint} constraint, ${fmt(c.mass)} kg`,
+  lifting: (c, optimum) => `OP3 lift-and-${c.task} with the ${c.constraint} constraint, ${fmt(c.mass)} kg`
+    + (optimum === undefined ? "" : `, optimum ${optimum + 1}`),
 };
 
 /** Show a stored motion in view `which` ("main" or "pinned"); the caption names what it shows. */
-export async function selectMotion(model, condition, which = "main") {
+export async function selectMotion(model, chosen, which = "main") {
   const view = VIEWS[which];
   if (!viewerInfo) return;
-  view.selected = { model, condition };
+  // A lifting optimum other than the solution travels as `optimum` in the query, not in the condition.
+  const { optimum, ...condition } = chosen;
+  view.selected = { model, condition: chosen };
   try {
-    const r = await postJSON(`/api/viewer/select?view=${view.key}`, { model, condition });
-    $(view.caption).textContent = `· ${CAPTIONS[model](r.selected?.condition ?? condition)}`;
+    const pick = optimum === undefined ? "" : `&optimum=${optimum}`;
+    const r = await postJSON(`/api/viewer/select?view=${view.key}${pick}`, { model, condition });
+    $(view.caption).textContent = `· ${CAPTIONS[model](r.selected?.condition ?? condition, optimum)}`;
   } catch (err) {
     $(view.caption).textContent = "· that motion is not stored";
   }

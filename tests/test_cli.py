@@ -42,6 +42,8 @@ def test_sweep_json(capsys):
         (["solve", "reduced", "--mass", "1", "--bos-scale", "-2"], "--bos-scale"),
         (["solve", "spaceship", "--mass", "1"], "model"),
         (["sweep", "reduced", "--mass-step", "0"], "--mass-step"),
+        (["lift", "check-basin", "--task", "hold", "--mass", "-1"], "--mass"),
+        (["lift", "hold", "--mass", "nan"], "--mass"),
     ],
 )
 def test_bad_input_exits_nonzero_with_one_line_naming_the_argument(args, names, capsys):

@@ -79,12 +79,14 @@ def test_op3_points_cold_and_warm_do_not_depend_on_earlier_solves():
 
 
 @pytest.mark.slow
-def test_a_lifting_task_after_the_others_takes_the_same_path(tmp_path):
+def test_a_lifting_task_after_the_others_takes_the_same_path():
+    one = {"guesses": ("blend",), "spacings": (lifting.KNOT_SPACINGS[0],)}
+
     def hold() -> list:
-        result = lifting.solve_task("hold", 0.6, "bsb", basin_com_x=(0.0, 0.025, 0.05), cache_dir=tmp_path)
+        result = lifting.solve_task("hold", 0.6, "bsb", **one)
         return [(p["status"], p["iterations"]) for p in result["phases"]] + [result["cost"]]
 
     first = hold()
-    lifting.solve_task("release", 0.6, "bsb", basin_com_x=(0.0, 0.025, 0.05), cache_dir=tmp_path)
-    lifting.solve_task("hold", 0.6, "cop-margin", basin_com_x=(0.0, 0.025, 0.05), cache_dir=tmp_path)
+    lifting.solve_task("release", 0.6, "bsb", **one)
+    lifting.solve_task("hold", 0.6, "cop-margin", **one)
     assert hold() == first

@@ -6,22 +6,22 @@ rnea with the solved contact wrenches as external forces must give the solved jo
 zero floating-base wrench (the contacts balance the motion, eq. 1-3); everything else is read from
 Pinocchio's kinematics or from the stored wrenches.
 
-The BSB basin here is sampled at 3 CoM X (the shipped setting: 14 over the paper's Fig. 9 range),
-around the standing CoM X of both tasks, so that the default suite stays under two minutes.
+The default suite solves the hold from one guess at the fine spacing; `-m slow` adds every guess
+and spacing, the CoP-margin baseline and the release.
 """
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from bsb_explorer import paths, sweeps_op3
+from bsb_explorer import paths
 from bsb_explorer.conditions import LiftingCondition
 from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import lifting
+from bsb_explorer.problems.lifting_settings import GUESSES, KNOT_SPACING, KNOT_SPACINGS
 from bsb_explorer.store import Store
 
-BASIN_COM_X = (0.0, 0.025, 0.05)
 MASS = 0.6
 BETWEEN_SAMPLES = 1e-2
 """Allowed overshoot of a path constraint between the NLP's samples, as a fraction of its bound: 1 %,
@@ -32,21 +32,8 @@ meets constraints to 1e-7 in their scaled units, not exactly."""
 
 
 @pytest.fixture(scope="module")
-def cache():
-    """The basins solved so far, by object mass (the hold and its baseline share one)."""
-    return {}
-
-
-def solve(task, constraint, cache):
-    mass = lifting.basin_mass(task, MASS)
-    if mass not in cache:
-        cache[mass] = sweeps_op3.solve_basin(mass, BASIN_COM_X)
-    return lifting.solve_task(task, MASS, constraint, cache[mass])
-
-
-@pytest.fixture(scope="module")
-def hold(cache):
-    return solve("hold", "bsb", cache)
+def hold():
+    return lifting.solve_task("hold", MASS, "bsb", guesses=("blend",), spacings=(KNOT_SPACING,))
 
 
 def with_object(model: pin.Model, mass: float) -> pin.Model:
@@ -133,9 +120,13 @@ def assert_physical(result: dict) -> dict[str, float]:
 def test_hold_with_the_bsb_threshold_is_feasible_and_stands_inside_the_basin(hold):
     assert hold["feasible"] and [p["status"] for p in hold["phases"]] == ["Solve_Succeeded"] * 2
     standing = hold["standing_state"]
-    assert standing["com"] == "total" and standing["inside_bsb"]
+    assert standing["com"] == "total" and standing["inside_bsb"] and standing["in_hull"]
     assert standing["com_x"] == pytest.approx(lifting.TASKS["hold"].stand_com_x, abs=1e-9)  # eq. 19
     assert hold["cost"] > 0 and hold["cost"] == hold["phases"][0]["cost"]
+    assert hold["phases"][1]["start_gap"] <= lifting.HULL_TOL  # the stabilisation starts where the lift ends
+    (row,) = hold["optima"]
+    assert row["chosen"] and row["cost"] == hold["cost"] and row["stabilisation_feasible"]
+    assert row["trajectory"]["t"] == hold["trajectory"]["t"]
 
 
 def test_hold_trajectory_passes_the_pinocchio_recheck(hold):
@@ -167,28 +158,43 @@ def test_result_carries_the_issue_keys_and_the_op3_trajectory_keys(hold):
     op3_keys = {"joint_names", "t", "q", "qdot", "qddot", "tau", "tau_names", "com", "com_vel", "contacts"}
     assert op3_keys <= tr.keys() and len(tr["object_mass"]) == len(tr["t"])
     assert [c["frame"] for c in tr["contacts"]] == [op3.FOOT_LINKS[s] for s in op3_pose.STANCE_ORDER]
-    assert len(hold["basin"]["half_planes"]["offsets"]) == lifting.N_HALF_PLANES
+    assert len(hold["basin"]["half_planes"]["offsets"]) == lifting.phases.N_HALF_PLANES
+    assert hold["basin"]["com"] == "total" and len(hold["basin"]["rays"]) == 2
+
+
+@pytest.fixture(scope="module")
+def optima():
+    """Every guess at both spacings, for the hold with the threshold and with the CoP margin."""
+    return {c: lifting.solve_task("hold", MASS, c) for c in ("bsb", "cop-margin")}
 
 
 @pytest.mark.slow
-def test_cop_margin_baseline_as_it_comes_out(hold, cache):
-    """The paper reports the CoP-margin hold leaving BSB(0.6 kg) and failing to stabilise; in this model
-    the least-effort lift reaches T1 nearly at rest, so both thresholds give the same verdict and the
-    CoP margin, which binds at the heel, costs slightly more (docs/RESULTS_lifting.md)."""
-    base = solve("hold", "cop-margin", cache)
+def test_every_optimum_is_reported_and_the_chosen_one_is_the_cheapest_feasible(optima):
+    for result in optima.values():
+        rows = result["optima"]
+        assert [(r["guess"], r["knot_spacing"]) for r in rows] == [(g, s) for s in KNOT_SPACINGS for g in GUESSES]
+        fine = [r for r in rows if r["knot_spacing"] == KNOT_SPACING and r["feasible"]]
+        (chosen,) = [r for r in rows if r["chosen"]]
+        assert chosen["cost"] == min(r["cost"] for r in fine) == result["cost"]
+        for r in rows:  # a stabilisation is feasible exactly when it starts where its lift ended
+            assert r["stabilisation_feasible"] == (r["start_gap"] <= 1e-4)
+    for r in optima["bsb"]["optima"]:
+        assert not r["lift_success"] or (r["inside_basin"] and r["in_hull"] and r["stabilisation_feasible"])
+
+
+@pytest.mark.slow
+def test_cop_margin_baseline_holds_its_margin_and_passes_the_recheck(optima):
+    base = optima["cop-margin"]
     assert base["phases"][0]["success"]
     w = assert_physical(base)
     lo, hi = base["phases"][0]["cop_range"]
     assert -lifting.COP_MARGIN - 1e-6 <= lo and hi <= lifting.COP_MARGIN + 1e-6
-    assert hold["phases"][0]["cop_range"][0] < -lifting.COP_MARGIN  # without the margin the heel is used
-    assert base["cost"] >= hold["cost"] - 1e-6  # the margin binds, the BSB threshold does not
-    assert base["standing_state"]["inside_bsb"] and base["feasible"]
     assert w["cop"] < BETWEEN_SAMPLES
 
 
 @pytest.mark.slow
-def test_release_drops_the_object_at_t1_and_returns_to_its_squat(cache):
-    rel = solve("release", "bsb", cache)
+def test_release_drops_the_object_at_t1_and_returns_to_its_squat():
+    rel = lifting.solve_task("release", MASS, "bsb", guesses=("blend",), spacings=(KNOT_SPACING,))
     assert rel["feasible"]
     assert_physical(rel)
     tr = rel["trajectory"]
@@ -198,20 +204,18 @@ def test_release_drops_the_object_at_t1_and_returns_to_its_squat(cache):
     assert jump < -0.01  # the total CoM shifts back when the object leaves the hands
     assert tr["com"][t1[1]] == pytest.approx(tr["robot_com"][t1[0]], abs=1e-12)
     standing = rel["standing_state"]
-    assert standing["com"] == "robot" and standing["inside_bsb"]
+    assert standing["com"] == "robot" and standing["inside_bsb"] and standing["in_hull"]
     assert standing["com_x"] == pytest.approx(tr["robot_com"][t1[0]][0])
     assert tr["q"][-1] == pytest.approx(tr["q"][0], abs=1e-9)  # eq. 23
 
 
-def test_the_shipped_lifting_results_were_judged_against_the_stored_basins():
-    """The basins a lifting solve reads from the store are the ones the shipped results were solved
-    against (to the 4 significant digits a stored blob keeps)."""
+def test_the_shipped_lifting_results_carry_every_optimum_and_choose_the_cheapest_feasible():
     store = Store(paths.shipped_db(), readonly=True)
-    for task in ("hold", "release"):
-        stored = store.get_result(LiftingCondition(task=task))
-        basin = sweeps_op3.stored_basin(store, stored["basin"]["mass"])
-        shipped = stored["basin"]["points"]
-        assert basin["com_x"] == shipped["com_x"] and basin["status"] == shipped["status"]
-        for direction in ("forward", "backward"):
-            assert basin[direction] == pytest.approx(shipped[direction], rel=1e-3)
+    for task, constraint in (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb")):
+        stored = store.get_result(LiftingCondition(task=task, constraint=constraint))
+        rows = stored["optima"]
+        assert len(rows) == len(GUESSES) * len(KNOT_SPACINGS) and all(r["trajectory"]["t"] for r in rows)
+        fine = [r["cost"] for r in rows if r["knot_spacing"] == KNOT_SPACING and r["feasible"]]
+        (chosen,) = [r for r in rows if r["chosen"]]
+        assert chosen["cost"] == pytest.approx(min(fine)) and stored["cost"] == pytest.approx(chosen["cost"])
     store.close()

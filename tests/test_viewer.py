@@ -1,5 +1,6 @@
 """The 3D view: results -> per-frame transforms (pure), the viser player, and the viewer routes."""
 
+import shutil
 import socket
 import threading
 import time
@@ -10,9 +11,9 @@ import pinocchio as pin
 import pytest
 from fastapi.testclient import TestClient
 
-from bsb_explorer import engine, viewer
+from bsb_explorer import engine, paths, viewer
 from bsb_explorer.api.app import create_app
-from bsb_explorer.conditions import ReducedCondition
+from bsb_explorer.conditions import LiftingCondition, ReducedCondition
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.models.reduced import ReducedMechanism
 from bsb_explorer.store import Store
@@ -333,3 +334,20 @@ def test_viewer_routes_without_a_viewer_answer_404(stored_db):
         assert client.get("/api/viewer").status_code == 404
         body = {"model": "reduced", "condition": {"torque_scale": 1.0, "bos_scale": 1.5, "mass": 0.6}}
         assert client.post("/api/viewer/select", json=body).status_code == 404
+
+
+def test_the_viewer_plays_any_reported_optimum_of_a_lifting_result(tmp_path):
+    db = tmp_path / "shipped.sqlite"
+    shutil.copy(paths.shipped_db(), db)
+    condition = {"task": "hold", "mass": 0.6, "constraint": "cop-margin"}
+    stored = Store(db, readonly=True).get_result(LiftingCondition(**condition))
+    rec = RecordingViewer()
+    with TestClient(create_app(db, workers=0, viewer=rec), base_url="http://127.0.0.1") as client:
+        body = {"model": "lifting", "condition": condition}
+        last = len(stored["optima"]) - 1
+        r = client.post("/api/viewer/select", params={"view": KEY_A, "optimum": last}, json=body)
+        assert r.status_code == 200, r.text
+        assert rec.shown[-1]["trajectory"]["t"] == stored["optima"][last]["trajectory"]["t"]
+        assert rec.shown[-1]["optimum"] == last
+        bad = client.post("/api/viewer/select", params={"view": KEY_A, "optimum": last + 1}, json=body)
+        assert bad.status_code == 422 and "optimum" in str(bad.json()["detail"])

@@ -14,7 +14,15 @@ from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from .deps import HINT, OrjsonResponse, StoreDep, query_openapi, read_query
-from .schemas import SIMULATION_EXAMPLES, SOLVE_EXAMPLES, Missing, SimulationRequest, SingleSolve, ViewerQuery
+from .schemas import (
+    SIMULATION_EXAMPLES,
+    SOLVE_EXAMPLES,
+    Missing,
+    SimulationRequest,
+    SingleSolve,
+    ViewerQuery,
+    ViewerSelectQuery,
+)
 
 router = APIRouter(prefix="/api/viewer", tags=["viewer"])
 
@@ -54,18 +62,26 @@ def viewer_state(request: Request) -> Response:
 
 
 @router.post("/select", response_model=ViewerState, summary="Show a stored motion in a page's 3D view",
-             openapi_extra=query_openapi(ViewerQuery, VIEW_EXAMPLE),
+             openapi_extra=query_openapi(ViewerSelectQuery, VIEW_EXAMPLE),
              responses={**NO_VIEWER, 409: {"model": Missing, "description": "stored, but infeasible: no motion"}})
 def select(body: Annotated[ViewerSelect, Body(openapi_examples={"reduced": SOLVE_EXAMPLES["reduced point"]})],
            request: Request, store: StoreDep) -> Response:
-    """Show the stored motion of one condition in the page's view (`view`), looping from its start."""
-    query = read_query(request, ViewerQuery)
+    """Show the stored motion of one condition in the page's view (`view`), looping from its start;
+    for a lifting result, `optimum` picks one of its reported optima instead of its solution."""
+    query = read_query(request, ViewerSelectQuery)
     viewer = request.app.state.viewer
     if viewer is None:
         return _no_viewer()
     result = store.get_result(body.condition)
     if result is None:
         return OrjsonResponse({"detail": "no stored solution for this condition", "hint": HINT}, status_code=404)
+    if query.optimum is not None:
+        optima = result.get("optima") or []
+        if query.optimum >= len(optima):
+            return OrjsonResponse({"detail": [{"loc": ["query", "optimum"], "type": "less_than",
+                                               "msg": f"the stored result reports {len(optima)} optima"}]},
+                                  status_code=422)
+        result = {**result, "trajectory": optima[query.optimum]["trajectory"], "optimum": query.optimum}
     if not (result.get("trajectory") or {}).get("t"):
         return OrjsonResponse({"detail": f"the stored solution has no motion to show ({result.get('status')})"},
                               status_code=409)

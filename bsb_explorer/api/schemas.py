@@ -116,6 +116,12 @@ class ViewerQuery(BaseModel):
                                       description="the page's view key; none: frames connected without one")] = None
 
 
+class ViewerSelectQuery(ViewerQuery):
+    """Which page's 3D view, and which of a lifting result's optima it plays (none: its solution)."""
+
+    optimum: Annotated[int | None, Field(ge=0, description="index in the lifting result's `optima`")] = None
+
+
 class JobsQuery(BaseModel):
     """Which jobs to list."""
 

@@ -21,8 +21,7 @@ FAMILY = Family(
     module="bsb_explorer.registry",
     points=tuple(LiftingCondition(task=t, constraint=c).key()
                  for t, c in (("hold", "bsb"), ("hold", "cop-margin"), ("release", "bsb"))),
-    chains="bsb_explorer.sweeps_op3:basin_suite",
-    inputs="bsb_explorer.sweeps_op3:lifting_inputs",
+    chains="bsb_explorer.sweeps_op3:basin_suite",  # Fig. 9's basins, drawn beside the lifts (Fig. 10, 13)
     routes="bsb_explorer.api.routes_lifting",
     scene="bsb_explorer.viewer:op3_scene",  # a motion of the OP3
     # 394 s at load 13 when the mass's basin (28 OP3 NLPs) must be solved first: 2x, not 10x, so a

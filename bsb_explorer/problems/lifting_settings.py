@@ -35,6 +35,11 @@ KNOT_SPACING = 1.0 / 12
 """Longest knot interval, s (the OP3 BSB problem: 0.095 s). Each phase gets as many intervals as it
 needs for this spacing (hold 12 + 8, release 18 + 11): with one interval count for both tasks the
 release's longer phases overshot the torque-velocity hexagon by 0.9 % between samples."""
+KNOT_SPACINGS = (KNOT_SPACING, 2 * KNOT_SPACING)
+"""The squat-to-stand is solved at both (the coarse one shows how much the cost owes to the spline
+resolution); the solution is taken from the fine one. The stabilisation always uses KNOT_SPACING."""
+GUESSES = ("blend", "quasi-static", "fast")
+"""Initial guesses of the squat-to-stand (`lifting.guess_path`)."""
 SAMPLES = 6
 """Path-constraint samples per knot interval. With the BSB problem's 4, the re-check found the
 shoulder speed 2 % and a CoP 1.3 mm (2 %) past their bounds between samples in the stabilisation."""
@@ -43,12 +48,29 @@ REPORT_SAMPLES = 2 * SAMPLES
 them, so a re-check of the trajectory sees the constraints where the NLP did not impose them."""
 IPOPT = {**op3_settings.IPOPT, "max_iter": 1000}
 
+BASIN_OFFSETS = (-0.01, 0.0, 0.01)
+"""Total CoM X of the basin's standing poses, from the task's standing CoM X (m). The threshold is
+only ever judged at the task's own standing state (eq. 19 fixes the pose at T1), so a narrow range
+around it keeps the linearisation close to the points."""
+FEASIBLE_TOL = 1e-4
+"""A start counts as reached when the nearest feasible start differs from it by at most this
+(m/s for a CoM velocity, rad/s or m/s for the free coordinates' velocities)."""
+EFFORT_REGULARISATION = 1e-6
+"""Weight of the effort beside a distance to a start (picks one trajectory among equals; it moves
+the nearest start by about 1e-5, below FEASIBLE_TOL)."""
+CHECK_MARGIN = 0.005
+"""`check_basin` probes states this far (m/s) inside and outside each linearised boundary."""
+CHECK_HULL = ((0.45, 0.45), (0.7, 0.25), (0.25, 0.7))
+"""Mixtures (a, b) of the forward and backward BSB starts that `check_basin` also probes."""
+
 
 def settings() -> dict:
     """Everything about the formulation and solvers that changes a lifting result (storage hash)."""
     return {"tasks": {k: asdict(v) for k, v in TASKS.items()}, "squat_hip_height": SQUAT_HIP_HEIGHT,
             "stand_hip_height": STAND_HIP_HEIGHT, "final_com_y_min": FINAL_COM_Y_MIN,
-            "cop_margin": COP_MARGIN, "knot_spacing": KNOT_SPACING, "degree": op3_settings.DEGREE,
-            "samples": SAMPLES, "report_samples": REPORT_SAMPLES, "ipopt": IPOPT,
-            "basin": {"com_x": list(op3_settings.BASIN_COM_X), "hip_height": STAND_HIP_HEIGHT, "inner": True,
-                      "op3": op3_settings.settings(), "chains": op3_settings.BASIN_CHAIN_START}}
+            "cop_margin": COP_MARGIN, "knot_spacings": list(KNOT_SPACINGS), "guesses": list(GUESSES),
+            "degree": op3_settings.DEGREE, "samples": SAMPLES, "report_samples": REPORT_SAMPLES, "ipopt": IPOPT,
+            "basin": {"stand_offsets": list(BASIN_OFFSETS), "hip_height": STAND_HIP_HEIGHT, "inner": True,
+                      "phase": "stabilisation", "hull": "rest, forward and backward starts"},
+            "feasible_tol": FEASIBLE_TOL, "effort_regularisation": EFFORT_REGULARISATION,
+            "op3": op3_settings.settings()}
