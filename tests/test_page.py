@@ -132,6 +132,18 @@ def test_fig7_marks_each_critical_mass_with_its_interval(page, live):
     assert "within 0.5 % of the peak" in page.text_content("#fig7_critical")
 
 
+def test_fig10_draws_every_reported_optimum_of_both_holds_distinguishably(page):
+    lines = page.evaluate("""() => document.getElementById('fig10').data
+        .filter((t) => t.mode === 'lines' && t.meta && t.meta.optimum !== undefined)
+        .map((t) => ({name: t.name, style: [t.line.color, t.line.dash, t.line.width], meta: t.meta}))""")
+    reported = page.evaluate("""() => Promise.all(['bsb', 'cop-margin'].map((c) =>
+        fetch(`/api/lifting?task=hold&constraint=${c}&mass=0.6`).then((r) => r.json())
+          .then((r) => r.optima.filter((o) => o.trajectory.t.length).length)))""")
+    assert len(lines) == sum(reported) > 2
+    assert len({ln["name"] for ln in lines}) == len({tuple(ln["style"]) for ln in lines}) == len(lines)
+    assert {ln["meta"]["constraint"] for ln in lines} == {"bsb", "cop-margin"}
+
+
 def livepage_viewer_port(page) -> int:
     return int(page.evaluate("fetch('/api/viewer').then((r) => r.json()).then((v) => v.port)"))
 

@@ -153,7 +153,7 @@ def lift(task: Task, mass: float, constraint: Constraint, basin: dict, guess: st
         out["phases"] = [ph1, _not_attempted("stabilisation", "Not_Attempted")]
     else:
         after = After(task, mass)
-        x2, stats2 = stabilise(after, ph.split(x1)[0][-1], zd1)
+        x2, stats2 = stabilise(after, ph.split(x1)[0][-1], zd1, basin["starts"])
         ph2 = {"name": "stabilisation", **{k: v for k, v in stats2.items() if k != "extra"}}
         if x2 is not None:
             traj2 = _phase_trajectory(after.phase, x2, spec.t1, after.duration, after.phase_mass)
@@ -178,9 +178,12 @@ def lift(task: Task, mass: float, constraint: Constraint, basin: dict, guess: st
 
 # --- the task -------------------------------------------------------------------------------------
 def task_basin(task: Task, mass: float) -> dict:
-    """The threshold of one task: its phase basin's points, half-planes and rays (`lifting_basin`)."""
+    """The threshold of one task: its phase basin's points, half-planes and rays (`lifting_basin`), and
+    the BSB points' solutions at the standing pose (warm starts of the stabilisation)."""
     points = phase_basin(task, float(mass))
-    return {"points": points, "planes": half_planes(points), "rays": rays(points)}
+    starts = points["solutions"][points["stand_offsets"].index(0.0)]
+    shown = {k: v for k, v in points.items() if k != "solutions"}
+    return {"points": shown, "planes": half_planes(points), "rays": rays(points), "starts": starts}
 
 
 def _optimum_row(o: dict) -> dict:

@@ -39,6 +39,7 @@ from bsb_explorer.problems.lifting_settings import (
     EFFORT_REGULARISATION,
     FEASIBLE_TOL,
     FINAL_COM_Y_MIN,
+    GAP_WEIGHT,
     KNOT_SPACING,
     SQUAT_HIP_HEIGHT,
     STAND_HIP_HEIGHT,
@@ -113,25 +114,40 @@ class After:
         return phases.solve(ph, x0, b, params, bounds)
 
 
-def stabilise(after: After, z1, zd1) -> tuple[np.ndarray | None, dict]:
+def stabilise(after: After, z1, zd1, starts=()) -> tuple[np.ndarray | None, dict]:
     """The stabilisation from the state (z1, zd1) at T1 (q and qdot continuous).
 
-    First the start velocities nearest to zd1 are found (a problem that always has a solution); only
-    if they match to FEASIBLE_TOL is the phase solved with zd1 pinned, from that solution. Returns
-    the pinned solution (None if the state cannot be stabilised) and its outcome, with `start_gap`,
-    the largest difference between zd1 and the nearest start (rad/s or m/s)."""
+    First the start velocities nearest to zd1 are found (a problem that always has a solution), from
+    the cold guess and then from each of `starts` (control points of other stabilisations from z1,
+    such as the basin's own BSB points) until one matches to FEASIBLE_TOL; only then is the phase
+    solved with zd1 pinned, from that solution. A local solver can miss a narrow feasible set from
+    one start: the BSB points' own neighbourhoods were missed from the cold guess at 1 % below them.
+    Returns the pinned solution (None if the state cannot be stabilised) and its outcome, with
+    `start_gap`, the smallest largest difference between zd1 and a nearest start (rad/s or m/s)."""
     zd1 = np.asarray(zd1, dtype=float)
-    near, first = after.run(after.guess(z1, zd1), z1,
-                            StabilisationGoal(effort=EFFORT_REGULARISATION, gap=1.0, target=tuple(zd1)),
-                            level_start=False)
-    gap = float(np.abs(after.phase.start_velocity(near, after.duration) - zd1)[MOVING].max())
-    if not first["success"] or gap > FEASIBLE_TOL:
+    ph = after.phase
+    pinned = ph.second_point(z1, zd1, after.duration)
+    goal = StabilisationGoal(effort=EFFORT_REGULARISATION, gap=GAP_WEIGHT, target=tuple(zd1))
+    iterations, elapsed, best = 0, 0.0, None
+    for x0 in [after.guess(z1, zd1), *starts]:
+        P, A = ph.split(x0)
+        P = P.copy()
+        P[1] = pinned
+        near, first = after.run(ph.join(P, A), z1, goal, level_start=False)
+        iterations, elapsed = iterations + first["iterations"], elapsed + first["solve_time_s"]
+        gap = float(np.abs(ph.start_velocity(near, after.duration) - zd1)[MOVING].max()) if first["success"] else np.inf
+        if best is None or gap < best[2]:
+            best = (near, first, gap)
+        if gap <= FEASIBLE_TOL:
+            break
+    near, first, gap = best
+    if gap > FEASIBLE_TOL:
         status = first["status"] if not first["success"] else "Infeasible_Start"
-        return None, {**first, "status": status, "success": False, "cost": None, "start_gap": gap}
-    pinned = after.phase.second_point(z1, zd1, after.duration)
+        return None, {**first, "status": status, "success": False, "cost": None, "start_gap": gap,
+                      "iterations": iterations, "solve_time_s": elapsed}
     x, out = after.run(near, z1, StabilisationGoal(effort=1.0), second=pinned, level_start=False)
-    out = {**out, "iterations": out["iterations"] + first["iterations"],
-           "solve_time_s": out["solve_time_s"] + first["solve_time_s"], "start_gap": gap}
+    out = {**out, "iterations": out["iterations"] + iterations, "solve_time_s": out["solve_time_s"] + elapsed,
+           "start_gap": gap}
     return (x if out["success"] else None), out
 
 
@@ -139,7 +155,8 @@ def stabilise(after: After, z1, zd1) -> tuple[np.ndarray | None, dict]:
 def phase_basin(task: str, mass: float, offsets: tuple[float, ...] = BASIN_OFFSETS) -> dict:
     """The task's BSB points under its stabilisation phase's conditions, in `offsets` order:
     {"mass", "com", "hip_height", "duration", "stand_offsets", "com_x", "forward", "backward",
-    "start_velocity": {direction: [free-coordinate velocities, ...]}, "status", "solve_time_s"}, CoM X
+    "start_velocity": {direction: [free-coordinate velocities, ...]}, "status", "solutions" (per pose,
+    the control points of its solved BSB points: warm starts of `stabilise`), "solve_time_s"}, CoM X
     and velocities of the phase's CoM, None where the phase has no solution. Cached per process (the
     hold and its CoP-margin baseline share one)."""
     after = After(task, mass)
@@ -147,11 +164,12 @@ def phase_basin(task: str, mass: float, offsets: tuple[float, ...] = BASIN_OFFSE
     out = {"mass": after.phase_mass, "com": "robot" if after.spec.release else "total",
            "hip_height": STAND_HIP_HEIGHT, "duration": after.duration, "stand_offsets": list(offsets),
            "com_x": [], "forward": [], "backward": [], "start_velocity": {"forward": [], "backward": []},
-           "status": {"forward": [], "backward": []}}
+           "status": {"forward": [], "backward": []}, "solutions": []}
     warm = {"forward": None, "backward": None}
     for offset in offsets:
         z0 = after.stand(offset)
         out["com_x"].append(after.start_state(after.guess(z0))[0])
+        out["solutions"].append([])
         for direction in ("forward", "backward"):
             x, res = after.run(warm[direction] if warm[direction] is not None else after.guess(z0), z0,
                                StabilisationGoal(push=-1.0 if direction == "forward" else 1.0))
@@ -161,6 +179,8 @@ def phase_basin(task: str, mass: float, offsets: tuple[float, ...] = BASIN_OFFSE
             out["start_velocity"][direction].append(after.phase.start_velocity(x, after.duration).tolist()
                                                     if ok else None)
             out["status"][direction].append(res["status"])
+            if ok:
+                out["solutions"][-1].append(x.tolist())
     out["solve_time_s"] = time.perf_counter() - start
     return out
 
@@ -199,7 +219,7 @@ def check_basin(task: str, mass: float, margin: float = CHECK_MARGIN) -> dict:
     def sample(offset, x, a, b, arrival):
         ray = rays(points, offset)
         v = a * points["forward"][i] + b * points["backward"][i]
-        stab, res = stabilise(after, after.stand(offset), ray @ [a, b])
+        stab, res = stabilise(after, after.stand(offset), ray @ [a, b], points["solutions"][i])
         samples.append({"com_x": x, "com_xdot": v, "inside_basin": planes.contains([x, v]) and a + b <= 1 + 1e-12,
                         "stabilisation_feasible": stab is not None, "arrival": arrival, "hull": [a, b],
                         "start_gap": res["start_gap"], "status": res["status"]})
@@ -217,6 +237,7 @@ def check_basin(task: str, mass: float, margin: float = CHECK_MARGIN) -> dict:
                 sample(offset, x, a, b, "hull")
     inside = [s for s in samples if s["inside_basin"]]
     outside = [s for s in samples if not s["inside_basin"]]
-    return {"task": task, "mass": float(mass), "basin": points, "half_planes": planes.to_dict(), "margin": margin,
+    shown = {k: v for k, v in points.items() if k != "solutions"}
+    return {"task": task, "mass": float(mass), "basin": shown, "half_planes": planes.to_dict(), "margin": margin,
             "samples": samples, "sufficient": all(s["stabilisation_feasible"] for s in inside),
             "tight": not any(s["stabilisation_feasible"] for s in outside)}

@@ -55,9 +55,12 @@ around it keeps the linearisation close to the points."""
 FEASIBLE_TOL = 1e-4
 """A start counts as reached when the nearest feasible start differs from it by at most this
 (m/s for a CoM velocity, rad/s or m/s for the free coordinates' velocities)."""
+GAP_WEIGHT = 100.0
+"""Weight of the squared distance to a start ((10 x rad/s)^2: well scaled for IPOPT)."""
 EFFORT_REGULARISATION = 1e-6
-"""Weight of the effort beside a distance to a start (picks one trajectory among equals; it moves
-the nearest start by about 1e-5, below FEASIBLE_TOL)."""
+"""Weight of the effort beside that distance (picks one trajectory among equals). At a gap weight of
+1 it moved the nearest start of the hold's arrival by 1e-4, FEASIBLE_TOL itself; at GAP_WEIGHT, by
+about 1e-6."""
 CHECK_MARGIN = 0.005
 """`check_basin` probes states this far (m/s) inside and outside each linearised boundary."""
 CHECK_HULL = ((0.45, 0.45), (0.7, 0.25), (0.25, 0.7))
@@ -72,5 +75,5 @@ def settings() -> dict:
             "degree": op3_settings.DEGREE, "samples": SAMPLES, "report_samples": REPORT_SAMPLES, "ipopt": IPOPT,
             "basin": {"stand_offsets": list(BASIN_OFFSETS), "hip_height": STAND_HIP_HEIGHT, "inner": True,
                       "phase": "stabilisation", "hull": "rest, forward and backward starts"},
-            "feasible_tol": FEASIBLE_TOL, "effort_regularisation": EFFORT_REGULARISATION,
+            "feasible_tol": FEASIBLE_TOL, "gap_weight": GAP_WEIGHT, "effort_regularisation": EFFORT_REGULARISATION,
             "op3": op3_settings.settings()}
