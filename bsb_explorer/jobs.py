@@ -419,7 +419,7 @@ class JobQueue:
 
     def submit_solve(self, condition: Any, **options: Any) -> tuple[dict, bool]:
         """Queue one solve of a validated condition, with what its family reads from the store for it
-        (`Family.inputs`: the lifting tasks' basin), since a worker has no store."""
+        (`Family.inputs`), since a worker has no store."""
         family = registry.get(condition.model)
         payload = {"model": condition.model, "family": family.module, "condition": condition.key()}
         if family.inputs is not None:

@@ -24,8 +24,8 @@ FAMILY = Family(
     chains="bsb_explorer.sweeps_op3:basin_suite",  # Fig. 9's basins, drawn beside the lifts (Fig. 10, 13)
     routes="bsb_explorer.api.routes_lifting",
     scene="bsb_explorer.viewer:op3_scene",  # a motion of the OP3
-    # 394 s at load 13 when the mass's basin (28 OP3 NLPs) must be solved first: 2x, not 10x, so a
-    # stuck lift does not hold a worker for an hour.
-    time_limits={"solve": 900.0},
+    # A solve is its own threshold (6 stabilisation BSB points) and 6 optima, each with its
+    # stabilisation: 2 to 4 CPU-minutes, which a starved worker at load 20 stretched past 900 s.
+    time_limits={"solve": 3600.0},
     constants=constants,
 )
