@@ -323,7 +323,7 @@ def cmd_precompute(args: argparse.Namespace) -> None:
 
     try:
         manifest = precompute(db=args.db, suite=args.suite, workers=args.workers,
-                              dask_scheduler=args.dask_scheduler)
+                              dask_scheduler=args.dask_scheduler, describe=args.describe)
     except ValueError as err:
         raise BadInput(f"--suite: {err}") from None
     _emit(manifest, True)
@@ -463,6 +463,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a family's BSBs, all of them, or the MuJoCo validation sweeps (simulation[-family])")
     p.add_argument("--workers", type=int)
     p.add_argument("--dask-scheduler")
+    p.add_argument("--describe", action="store_true",
+                   help="solve nothing: write the manifest of what is stored, listing what is not under failed")
     p = command("summary", cmd_summary, "Critical and transition masses of every stored condition.")
     p.add_argument("--db")
     p = command("export", cmd_export, "Export stored results.")

@@ -73,10 +73,12 @@ def _progress_bar(total: int, enabled: bool):
 
 
 def precompute(db: str | Path | None = None, suite: str = "reduced", workers: int | None = None,
-               dask_scheduler: str | None = None, progress: bool = True) -> dict:
+               dask_scheduler: str | None = None, progress: bool = True, describe: bool = False) -> dict:
     """Build (or complete) the database of `suite` (a family's name, e.g. "reduced", or "all") at `db`
     (default: the checkout's precomputed/bsb.sqlite) with `workers` local processes or a Dask
-    cluster, then write MANIFEST.json beside it; returns the manifest."""
+    cluster, then write MANIFEST.json beside it; returns the manifest. With `describe` nothing is
+    solved: the manifest says what is stored, and lists each sweep, continuation and point that is
+    not under "failed" (a build that stopped on a solve that would not end is written up so)."""
     if suite not in suite_names():
         raise ValueError(f"unknown suite {suite!r}; choose one of {', '.join(suite_names())}")
     if suite.startswith(SIMULATION):
@@ -89,6 +91,13 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     queue = JobQueue(store)
     grid = [(s.model, fixed) for s in chosen for fixed in s.sweeps()]
     todo = [(model, fixed) for model, fixed in grid if store.curve_summary(model, fixed) is None]
+    chains = _missing_chains(store, families)
+    points = _missing_points(store, families)
+    if describe:
+        failed = ([{"condition": {"model": model, **fixed}, "error": "not stored"} for model, fixed in todo]
+                  + [{"condition": [c.key() for c in chain], "error": "not stored"} for chain in chains]
+                  + [{"condition": c.key(), "error": "not stored"} for c in points])
+        return _write_manifest(store, db, families, chosen, len(grid), failed, time.time() - started)
     ids = [queue.submit_sweep(model, fixed)[0]["id"] for model, fixed in todo]
     bar = _progress_bar(len(grid), progress)
     if bar is not None:
@@ -101,8 +110,6 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
         if done > bar.n:
             bar.update(done - bar.n)  # update(), not refresh(): it honours tqdm's redraw interval
 
-    chains = _missing_chains(store, families)
-    points = _missing_points(store, families)
     queue.start(make_executor(workers, dask_scheduler) if ids or chains or points else None)
     try:
         # first the sweeps and the continuations (the basins), then the single points that read them
@@ -115,9 +122,14 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
             bar.close()
     failed = [{"condition": j["payload"].get("condition", j["payload"].get("conditions")), "error": j["error"]}
               for j in jobs if j["state"] != "done"]
+    return _write_manifest(store, db, families, chosen, len(grid), failed, time.time() - started)
+
+
+def _write_manifest(store: Store, db: Path, families: list[Family], chosen: list[Suite], sweeps: int,
+                    failed: list[dict], seconds: float) -> dict:
+    """Finalize the store and write its MANIFEST.json beside it (`_manifest`); returns the manifest."""
     models = [f.name for f in families if f.suite or f.points]
-    manifest = _manifest(store, chosen, [f for f in families if f.points], models, len(grid), failed,
-                         time.time() - started)
+    manifest = _manifest(store, chosen, [f for f in families if f.points], models, sweeps, failed, seconds)
     store.set_meta("build_id", manifest["build_id"])
     store.finalize()
     manifest["size_bytes"] = db.stat().st_size

@@ -4,6 +4,7 @@ engine and through the job queue's worker processes, and stored and read back li
 import dataclasses
 import importlib
 
+import orjson
 import pytest
 
 from bsb_explorer import engine, registry
@@ -76,3 +77,16 @@ def test_precompute_builds_a_registered_familys_suite_through_the_queue(pendulum
     tall = store.get_result(family.parse({"com_height": 0.5, "half_sole": 0.05}))
     assert tall["velocity"] == pytest.approx(pendulum.capture_bound(family.parse(tall["condition"])), rel=1e-6)
     store.close()
+
+
+def test_precompute_describe_solves_nothing_and_lists_what_is_not_stored(pendulum, tmp_path):
+    points = ({"com_height": 0.3, "half_sole": 0.05}, {"com_height": 0.5, "half_sole": 0.05})
+    family = registry.register(dataclasses.replace(pendulum.FAMILY, points=points))
+    db = tmp_path / "built.sqlite"
+    store = Store(db)
+    store.put_results([engine.solve(family.parse(points[0]))])
+    store.close()
+    manifest = precompute(db, suite=family.name, progress=False, describe=True)
+    assert manifest["counts"]["results"] == {"pendulum": 1}
+    assert manifest["failed"] == [{"condition": family.parse(points[1]).key(), "error": "not stored"}]
+    assert orjson.loads((tmp_path / "MANIFEST.json").read_bytes())["failed"] == manifest["failed"]
