@@ -42,9 +42,12 @@ CHECKS = {"torque": "torque", "hexagon": "torque-speed hexagon", "speed": "joint
 """The limits the table reports (recheck_op3's keys, the contact ones taken over both feet)."""
 
 
-def worst(checks: dict[str, float], key: str) -> float:
-    """A check over both feet for the contact limits ("cop" is the larger of "<frame> cop")."""
-    return checks[key] if key in checks else max(v for k, v in checks.items() if k.endswith(f" {key}"))
+def worst(checks: dict[str, float | None], key: str) -> float | None:
+    """A check over both feet for the contact limits ("cop" is the larger of "<frame> cop"); None
+    where the fine grid could not be evaluated (a leg out of reach between samples gives NaN, stored
+    as null)."""
+    values = [checks[key]] if key in checks else [v for k, v in checks.items() if k.endswith(f" {key}")]
+    return None if any(v is None for v in values) else max(values)
 
 
 def sweep_conditions(step_length: float, hip_every: int = 1, mass_every: int = 1) -> list[Op3Condition]:
@@ -71,6 +74,7 @@ def recheck_sweeps(store: Store, step_length: float, refine: int, hip_every: int
     excess: dict[str, tuple[float, Op3Condition | None]] = {k: (-math.inf, None) for k in CHECKS}
     collision: tuple[float, Op3Condition | None] = (math.inf, None)
     shift, solved, failed, read, grid = 0.0, 0, 0, 0, 0
+    unreached: list[Op3Condition] = []  # whose fine grid leaves a leg's reach
     subset = set(sweep_conditions(step_length, hip_every, mass_every))
     for condition in sweep_conditions(step_length):
         result = store.get_result(condition)
@@ -89,6 +93,9 @@ def recheck_sweeps(store: Store, step_length: float, refine: int, hip_every: int
             progress(f"sl {step_length}: {solved} points solved again and re-checked")
         else:
             continue
+        if any(worst(checks, key) is None for key in CHECKS):
+            unreached.append(condition)
+            continue
         for key in CHECKS:
             if worst(checks, key) > excess[key][0]:
                 excess[key] = (worst(checks, key), condition)
@@ -96,7 +103,7 @@ def recheck_sweeps(store: Store, step_length: float, refine: int, hip_every: int
         if clearance is not None and clearance < collision[0]:
             collision = (clearance, condition)
     return {"excess": excess, "pitch": (lo, hi), "stored": stored, "solved": solved, "failed": failed,
-            "read": read, "grid": grid, "shift": shift, "collision": collision}
+            "read": read, "grid": grid, "shift": shift, "collision": collision, "unreached": unreached}
 
 
 def clearance_m(result: dict) -> float | None:
@@ -168,6 +175,9 @@ def main() -> None:
     rows = [["stored solved points (trunk pitch) / re-checked: stored re-check + solved again (grid points)",
              *(f"{c[0]['stored']} / {c[0]['read']} + {c[0]['solved']} ({c[0]['grid']}), "
                f"{c[0]['failed']} failed again" for c in columns.values())],
+            ["re-checked points whose fine grid leaves a leg's reach (left out of the rows below)",
+             *(", ".join(f"hip {c.hip_height:.4f} m, {c.mass:.1f} kg" for c in col[0]["unreached"]) or "none"
+               for col in columns.values())],
             ["largest change of a BSB solved again from its stored solution (m/s)",
              *(f"{c[0]['shift']:.1e}" for c in columns.values())],
             ["trunk pitch range (rad / deg)", *(f"{c[0]['pitch'][0]:+.2f} to {c[0]['pitch'][1]:+.2f} / "

@@ -24,6 +24,13 @@ def _cell(value: float | None, digits: int = 3) -> str:
     return "infeasible" if value is None else f"{value:.{digits}f}"
 
 
+def _point(point: dict | None) -> str:
+    """A basin cell: the stored BSB, its failed status, or that nothing is stored there."""
+    if point is None:
+        return "not stored"
+    return _cell(point["velocity"]) if point["success"] else point["status"]
+
+
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
             *("| " + " | ".join(r) + " |" for r in rows)]
@@ -95,8 +102,7 @@ def basin_table(store: Store) -> list[str]:
                                order_by="com_x", axes=("com_x",))
             columns[(mass, direction)] = {round(p["com_x"], 4): p for p in pts if p["com_x"] is not None}
             com_x |= set(columns[(mass, direction)])
-    rows = [[f"{x:+.4f}", *(_cell(c[x]["velocity"] if x in c and c[x]["success"] else None) for c in columns.values())]
-            for x in sorted(com_x)]
+    rows = [[f"{x:+.4f}", *(_point(c.get(x)) for c in columns.values())] for x in sorted(com_x)]
     return ["#### Fig. 9: basin at hip height 0.19 m, step length 0 (m/s)", "",
             *_table(["CoM X (m)", *(f"{m} kg {d}" for m, d in columns)], rows), ""]
 

@@ -19,7 +19,7 @@ from bsb_explorer.conditions import LiftingCondition
 from bsb_explorer.dynamics import plane
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import lifting
-from bsb_explorer.problems.lifting_settings import GUESSES, KNOT_SPACING, KNOT_SPACINGS
+from bsb_explorer.problems.lifting_settings import FEASIBLE_TOL, FINAL_COM_Y_MIN, GUESSES, KNOT_SPACING, KNOT_SPACINGS
 from bsb_explorer.store import Store
 
 MASS = 0.6
@@ -123,7 +123,7 @@ def test_hold_with_the_bsb_threshold_is_feasible_and_stands_inside_the_basin(hol
     assert standing["com"] == "total" and standing["inside_bsb"] and standing["in_hull"]
     assert standing["com_x"] == pytest.approx(lifting.TASKS["hold"].stand_com_x, abs=1e-9)  # eq. 19
     assert hold["cost"] > 0 and hold["cost"] == hold["phases"][0]["cost"]
-    assert hold["phases"][1]["start_gap"] <= lifting.HULL_TOL  # the stabilisation starts where the lift ends
+    assert hold["phases"][1]["start_gap"] <= FEASIBLE_TOL  # the stabilisation starts where the lift ends
     (row,) = hold["optima"]
     assert row["chosen"] and row["cost"] == hold["cost"] and row["stabilisation_feasible"]
     assert row["trajectory"]["t"] == hold["trajectory"]["t"]
@@ -142,7 +142,7 @@ def test_hold_starts_in_the_squat_and_ends_at_rest_over_the_feet(hold):
     assert tr["q"][t1] == pytest.approx(stand["q"], abs=1e-9)  # eq. 19-20: CoM, arms forward, level
     assert tr["com_vel"][t1][1] == pytest.approx(0.0, abs=1e-9)
     com_x, com_y = tr["com"][-1]
-    assert abs(com_x) <= op3.FOOT_LENGTH / 2 + 1e-9 and com_y >= lifting.FINAL_COM_Y_MIN - 1e-9  # eq. 22
+    assert abs(com_x) <= op3.FOOT_LENGTH / 2 + 1e-9 and com_y >= FINAL_COM_Y_MIN - 1e-9  # eq. 22
     assert tr["com_vel"][-1] == pytest.approx([0.0, 0.0], abs=1e-9)  # eq. 21
     assert tr["t"][-1] == pytest.approx(lifting.TASKS["hold"].t2)
 

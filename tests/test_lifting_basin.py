@@ -29,15 +29,19 @@ def test_the_hold_basin_is_solved_at_every_standing_pose_and_brackets_rest(hold)
 
 
 @pytest.mark.parametrize("direction", ["forward", "backward"])
-def test_a_basin_point_is_stabilisable_and_a_faster_start_the_same_way_is_not(hold, direction):
+def test_a_start_just_inside_a_basin_point_is_stabilisable_and_a_faster_one_is_not(hold, direction):
     after = lifting_basin.After("hold", MASS)
     k = 1 if direction == "forward" else 0
     ray = lifting_basin.rays(hold)[:, k]
     z0 = after.stand()
-    x, out = lifting_basin.stabilise(after, z0, ray)
+    # 1 % inside the BSB point along its ray, and from the basin's own solutions at this pose too, as
+    # `check_basin` and the lift do: at the boundary itself the feasible set is a point, and the
+    # nearest start found there (1e-4 on the issue-13 model) is a solver tolerance, not a verdict.
+    starts = hold["solutions"][BASIN_OFFSETS.index(0.0)]
+    x, out = lifting_basin.stabilise(after, z0, 0.99 * ray, starts)
     assert x is not None and out["success"]
-    assert after.start_state(x)[1] == pytest.approx(hold[direction][BASIN_OFFSETS.index(0.0)], abs=1e-6)
-    faster, out = lifting_basin.stabilise(after, z0, 1.03 * ray)
+    assert after.start_state(x)[1] == pytest.approx(0.99 * hold[direction][BASIN_OFFSETS.index(0.0)], abs=1e-6)
+    faster, out = lifting_basin.stabilise(after, z0, 1.03 * ray, starts)
     assert faster is None and out["status"] == "Infeasible_Start" and out["start_gap"] > 1e-3
 
 

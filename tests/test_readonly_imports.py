@@ -60,7 +60,9 @@ def test_stored_curves_and_the_summary_are_served_without_casadi(shipped_copy):
 def test_the_families_settings_hash_to_the_shipped_databases_keys():
     manifest = orjson.loads((paths.shipped_db().parent / paths.MANIFEST_NAME).read_bytes())
     assert manifest["settings_hash"] == {m: registry.settings_hash(m) for m in manifest["settings_hash"]}
-    assert manifest["solver_settings"] == {m: registry.settings(m) for m in manifest["solver_settings"]}
+    # as JSON holds them: the settings' tuples (joint ranges, collision pairs) come back as lists
+    assert manifest["solver_settings"] == {m: orjson.loads(orjson.dumps(registry.settings(m)))
+                                           for m in manifest["solver_settings"]}
     store = Store(paths.shipped_db(), readonly=True)
     stored = dict(store.db.execute("SELECT model, settings_hash FROM results GROUP BY model").fetchall())
     assert stored == {m: registry.settings_hash(m) for m in ("reduced", "op3", "lifting")}
