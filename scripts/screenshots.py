@@ -31,6 +31,15 @@ SHOTS = ("page.png", "page_full.png", "viewer.png", "op3_figures.png", "lifting_
          "compare.png", "projector.png", "phone.png", "push.png", "simulation_pair.png")
 
 
+def tall_page(browser, url: str):
+    """`url` in a 1400x1300 window, once drawn: tall enough for two stacked 3D views (Chromium does
+    not paint a frame out of sight)."""
+    page = browser.new_page(viewport={"width": 1400, "height": 1300})
+    page.goto(url, timeout=WAIT_MS)
+    page.wait_for_function("document.body.dataset.ready === '1'", timeout=WAIT_MS)
+    return page
+
+
 def settle_view(page, frame: str = "#viewer_frame", seconds: float = 3.0) -> None:
     """Wait for a 3D view's canvas and its first frames (the view fades its scene in)."""
     page.frame_locator(frame).locator("canvas").first.wait_for(timeout=WAIT_MS)
@@ -74,9 +83,7 @@ def main() -> None:
             lesson.close()
             # Compare: the paper's reference condition pinned, half the torque limit beside it.
             # A taller window, so both 3D views are on screen (Chromium does not paint a frame out of sight).
-            compare = browser.new_page(viewport={"width": 1400, "height": 1300})
-            compare.goto(live.url + "/?mass=0.6", timeout=WAIT_MS)
-            compare.wait_for_function("document.body.dataset.ready === '1'", timeout=WAIT_MS)
+            compare = tall_page(browser, live.url + "/?mass=0.6")
             compare.click("#compare")
             compare.evaluate("document.getElementById('torque_scale').value = '0.5';"
                              "document.getElementById('torque_scale').dispatchEvent(new Event('change'));")
@@ -96,9 +103,7 @@ def main() -> None:
             phone.screenshot(path=args.out / "phone.png")
             phone.close()
             # Push and recover at the paper's reference condition: 0.9 and 1.1 x BSB in the two frames.
-            pushed = browser.new_page(viewport={"width": 1400, "height": 1300})
-            pushed.goto(live.url + "/?mass=1", timeout=WAIT_MS)
-            pushed.wait_for_function("document.body.dataset.ready === '1'", timeout=WAIT_MS)
+            pushed = tall_page(browser, live.url + "/?mass=1")
             pushed.click("#push_recover")
             pushed.wait_for_function("['done', 'failed'].includes(document.getElementById('push_state').dataset.state)",
                                      timeout=WAIT_MS)
