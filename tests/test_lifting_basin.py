@@ -31,7 +31,7 @@ def test_the_hold_basin_is_solved_at_every_standing_pose_and_brackets_rest(hold)
 @pytest.mark.parametrize("direction", ["forward", "backward"])
 def test_a_start_just_inside_a_basin_point_is_stabilisable_and_a_faster_one_is_not(hold, direction):
     after = lifting_basin.After("hold", MASS)
-    k = 1 if direction == "forward" else 0
+    k = 0 if direction == "forward" else 1  # rays(): columns forward, backward
     ray = lifting_basin.rays(hold)[:, k]
     z0 = after.stand()
     # 1 % inside the BSB point along its ray, and from the basin's own solutions at this pose too, as
