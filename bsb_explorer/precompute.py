@@ -88,7 +88,6 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
     db = Path(db) if db is not None else paths.shipped_db()
     started = time.time()
     store = Store(db)
-    queue = JobQueue(store)
     grid = [(s.model, fixed) for s in chosen for fixed in s.sweeps()]
     todo = [(model, fixed) for model, fixed in grid if store.curve_summary(model, fixed) is None]
     chains = _missing_chains(store, families)
@@ -98,6 +97,7 @@ def precompute(db: str | Path | None = None, suite: str = "reduced", workers: in
                   + [{"condition": [c.key() for c in chain], "error": "not stored"} for chain in chains]
                   + [{"condition": c.key(), "error": "not stored"} for c in points])
         return _write_manifest(store, db, families, chosen, len(grid), failed, time.time() - started)
+    queue = JobQueue(store)
     ids = [queue.submit_sweep(model, fixed)[0]["id"] for model, fixed in todo]
     bar = _progress_bar(len(grid), progress)
     if bar is not None:

@@ -87,23 +87,26 @@ POSE_MARGIN = 0.1
 HIP_FLEXION, KNEE_FLEXION, ANKLE_DORSIFLEXION = 1.86, -2.41, 1.52
 """The three widened bounds of the default ranges (rad); see LIMITS."""
 Limits = Literal["default", "wide"]
+
+
+def _sides(joint: str, low: float, high: float) -> dict[str, tuple[float, float]]:
+    """The same range for the right and the left `joint` (e.g. "hip_pitch")."""
+    return {f"{s}_{joint}": (low, high) for s in ("r", "l")}
+
+
 LIMITS: dict[str, dict[str, tuple[float, float]]] = {
     "default": {
         **ROBOTIS_LIMITS,
-        **{f"{s}_hip_pitch": (ROBOTIS_LIMITS["r_hip_pitch"][0], HIP_FLEXION) for s in ("r", "l")},
-        **{f"{s}_knee": (KNEE_FLEXION, ROBOTIS_LIMITS["r_knee"][1]) for s in ("r", "l")},
-        **{f"{s}_ank_pitch": (ROBOTIS_LIMITS["r_ank_pitch"][0], ANKLE_DORSIFLEXION) for s in ("r", "l")},
+        **_sides("hip_pitch", ROBOTIS_LIMITS["r_hip_pitch"][0], HIP_FLEXION),
+        **_sides("knee", KNEE_FLEXION, ROBOTIS_LIMITS["r_knee"][1]),
+        **_sides("ank_pitch", ROBOTIS_LIMITS["r_ank_pitch"][0], ANKLE_DORSIFLEXION),
     },
     "wide": {
-        "head_tilt": (-0.5 * math.pi, 0.5 * math.pi),
-        "r_sho_pitch": (-0.9 * math.pi, 0.9 * math.pi),
-        "l_sho_pitch": (-0.9 * math.pi, 0.9 * math.pi),
-        "r_hip_pitch": (-0.4 * math.pi, 0.65 * math.pi),
-        "l_hip_pitch": (-0.4 * math.pi, 0.65 * math.pi),
-        "r_knee": (-0.8 * math.pi, 0.1 * math.pi),
-        "l_knee": (-0.8 * math.pi, 0.1 * math.pi),
-        "r_ank_pitch": (-0.45 * math.pi, 0.5 * math.pi),
-        "l_ank_pitch": (-0.45 * math.pi, 0.5 * math.pi),
+        **ROBOTIS_LIMITS,
+        **_sides("sho_pitch", -0.9 * math.pi, 0.9 * math.pi),
+        **_sides("hip_pitch", ROBOTIS_LIMITS["r_hip_pitch"][0], 0.65 * math.pi),
+        **_sides("knee", -0.8 * math.pi, ROBOTIS_LIMITS["r_knee"][1]),
+        **_sides("ank_pitch", ROBOTIS_LIMITS["r_ank_pitch"][0], 0.5 * math.pi),
     },
 }
 """Joint ranges in this model's convention (rad), by variant (a condition's `limits`).
