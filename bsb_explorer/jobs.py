@@ -464,8 +464,9 @@ class JobQueue:
         if executor is None:
             return
         self.per_client = max(1, executor.slots - 1)
-        for slot in range(executor.slots):
-            thread = threading.Thread(target=self._loop, name=f"bsb-dispatch-{slot}", daemon=True)
+        loops = [(self._loop, f"bsb-dispatch-{slot}") for slot in range(executor.slots)]
+        for target, name in [*loops, (self._watch_cancels, "bsb-cancels")]:
+            thread = threading.Thread(target=target, name=name, daemon=True)
             thread.start()
             self._threads.append(thread)
 
@@ -485,6 +486,18 @@ class JobQueue:
         if was == "running" and (event := self._cancels.get(job_id)) is not None:
             event.set()
         return job, was
+
+    def _watch_cancels(self) -> None:
+        """Stop the workers of running jobs whose rows say cancelled: a cancel from another process (the
+        server's DELETE of a job that a `precompute` build runs) reaches only the row."""
+        while not self._stopping.wait(self.poll_s):
+            try:
+                running = list(self._cancels)
+                for job in self.store.jobs(ids=running) if running else []:
+                    if job["state"] == "cancelled" and (event := self._cancels.get(job["id"])) is not None:
+                        event.set()
+            except Exception:  # as in `_loop`: a database hiccup must not end the watcher
+                log.exception("cancel watcher error")
 
     def _loop(self) -> None:
         label = f"{os.uname().nodename}:{os.getpid()}"

@@ -123,3 +123,18 @@ def test_wall_time_limits_are_per_model():
     reduced = registry.get("reduced").time_limits["solve"]
     assert KINDS["solve"].limit("reduced") == reduced < KINDS["solve"].limit("lifting")
     assert KINDS["chain"].limit("op3") == KINDS["sweep"].limit(None) == KINDS["sweep"].timeout_s
+
+
+def test_a_cancel_from_another_process_stops_the_running_worker(running):
+    queue, executor = running
+    job, _ = queue.submit("sleep", "sleep-cancel-elsewhere", {"seconds": 20})
+    pid = queue_helpers.wait_for(lambda: ((queue.store.job(job["id"]) or {}).get("worker") or "").startswith("pid ")
+                                 and int(queue.store.job(job["id"])["worker"].split()[1]))
+    elsewhere = Store(queue.store.path)  # what a server over the same file holds
+    try:
+        cancelled, was = JobQueue(elsewhere).cancel(job["id"])
+    finally:
+        elsewhere.close()
+    assert was == "running" and cancelled["state"] == "cancelled"
+    queue_helpers.wait_for(lambda: pid not in executor.pids(), timeout_s=10)
+    assert queue.store.job(job["id"])["state"] == "cancelled"
