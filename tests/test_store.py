@@ -9,7 +9,7 @@ from conftest import CURVE
 
 from bsb_explorer import paths
 from bsb_explorer.conditions import Op3Condition, ReducedCondition, stable_hash
-from bsb_explorer.store import SCHEMA_VERSION, QueueFull, Store, blob_digits, condition_columns
+from bsb_explorer.store import SCHEMA_VERSION, FileInUse, QueueFull, Store, blob_digits, condition_columns
 
 
 def test_new_file_is_wal_with_current_schema_and_a_column_per_parameter(store):
@@ -165,6 +165,21 @@ def test_shipping_and_merging_into_a_user_copy(tmp_path, curve_solves):
     assert user.merge_from(tmp_path / "shipped.sqlite") == 2
     assert user.counts()["results"] == {"reduced": 3}
     assert user.integrity() == "ok"
+
+
+def test_finalize_beside_another_open_store_changes_nothing(tmp_path, curve_solves):
+    path = tmp_path / "bsb.sqlite"
+    ours, theirs = Store(path), Store(path)  # two builds over one file
+    ours.put_results(curve_solves)
+    queued = theirs.submit_job("solve", "theirs", {})[0]["id"]
+    with pytest.raises(FileInUse, match="open in another process"):
+        ours.finalize()
+    assert theirs.job(queued)["state"] == "queued"
+    assert ours.db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    theirs.close()
+    ours.finalize()
+    assert ours.counts()["jobs"]["queued"] == 0
+    ours.close()
 
 
 def test_export_rows_flatten_active_flags_and_momentum(store, curve_solves):

@@ -38,10 +38,10 @@ from .files import copy_database
 from .job_rows import ACTIVE_STATES, JOB_STATES, JobRows, QueueFull
 from .results import POINT_FIELDS, ModelUnavailable, Results, csv_chunks, rows_to_csv
 from .schema import KEYED_VERSION, PAGE_SIZE, SCHEMA_VERSION, condition_columns, connect, migrate, schema_version
-from .shipping import Shipping
+from .shipping import FileInUse, Shipping
 from .simulations import Simulations
 
-__all__ = ["ACTIVE_STATES", "JOB_STATES", "PAGE_SIZE", "POINT_FIELDS", "SCHEMA_VERSION", "ModelUnavailable",
+__all__ = ["ACTIVE_STATES", "JOB_STATES", "PAGE_SIZE", "FileInUse", "POINT_FIELDS", "SCHEMA_VERSION", "ModelUnavailable",
            "QueueFull", "Store", "blob_digits", "condition_columns", "copy_database", "csv_chunks", "rows_to_csv"]
 
 WriteListener = Callable[[int, list[dict]], None]

@@ -4,6 +4,7 @@ dictionaries trained per model, and compacts the file."""
 
 from __future__ import annotations
 
+import sqlite3
 from collections.abc import Callable
 from pathlib import Path
 
@@ -13,6 +14,10 @@ import zstandard
 
 from .. import blobs
 from .schema import PAGE_SIZE, dumps, q
+
+
+class FileInUse(RuntimeError):
+    """`finalize` needs the only connection to the file, and another process holds one."""
 
 
 class Shipping:
@@ -25,6 +30,7 @@ class Shipping:
     _dictionary: Callable
     _current_hash: Callable
     close: Callable
+    path: Path
     clear_jobs: Callable[[], None]
 
     def generation(self) -> int:
@@ -63,8 +69,20 @@ class Shipping:
         """Make the file fit to ship: drop the jobs (the manifest records failures) and the results of
         superseded solver settings, compact it, and leave WAL mode so it reads from a read-only folder
         as one self-contained file."""
-        # Leaving WAL mode needs the only connection to the file.
         self.close()
+        # Leaving WAL mode needs the only connection to the file, so it comes first: beside another
+        # build or a server on the same file, finalize then stops before it has changed anything (it
+        # used to drop the other build's queued jobs and only then fail on the lock).
+        timeout = self.db.execute("PRAGMA busy_timeout").fetchone()[0]
+        self.db.execute("PRAGMA busy_timeout=0")  # another build holds the file for hours: no use waiting
+        try:
+            self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+            self.db.execute("PRAGMA journal_mode=DELETE")  # a page size change needs a rollback journal
+        except sqlite3.OperationalError as err:
+            raise FileInUse(f"{self.path} is open in another process (a build or a server): "
+                            "finalize it once that has ended") from err
+        finally:
+            self.db.execute(f"PRAGMA busy_timeout={int(timeout)}")
         self.clear_jobs()
         # Results of superseded solver settings can never be served by this build: they only take space.
         stored = self.db.execute("SELECT DISTINCT model FROM results UNION SELECT model FROM curves")
@@ -76,8 +94,6 @@ class Shipping:
                 self.db.execute(f"DELETE FROM {table} WHERE model = ? AND settings_hash != ?", [model, current])
         # One precision per model however the file was built, and dictionaries fitted to what it holds.
         self._retrain_dictionaries()
-        self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
-        self.db.execute("PRAGMA journal_mode=DELETE")  # a page size change needs a rollback journal
         self.db.execute(f"PRAGMA page_size={PAGE_SIZE}")
         self.db.execute("VACUUM")
 
