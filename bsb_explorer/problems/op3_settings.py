@@ -31,6 +31,13 @@ An acceptable point must also have stopped improving the objective: without that
 at hip 0.1725 m (0 kg, sl = 0) stopped at 0.466 m/s, 0.012 below its neighbours, with the velocity
 still rising. MUMPS's own scalings of the KKT matrix took 4-5 ms of each iteration's 11 for no fewer
 iterations."""
+MAX_CPU_S = 120.0
+"""CPU seconds one NLP may take (IPOPT's `max_cpu_time`); a quiet core solves a cold point in about 18.
+Not in the settings hash, as the job's wall-time limit is not: it changes no solve that ends, it only
+stops one that would not (warm-started IPOPT in restoration among NaN evaluations, a leg out of reach,
+spent minutes per iteration in MUMPS re-allocations), which is then stored as failed with IPOPT's
+status `Maximum_CpuTime_Exceeded` and its sweep goes on. CPU time rather than wall time, so a loaded
+machine does not fail solves a quiet one would finish."""
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4, "warm_start_bound_push": 1e-6,
               "warm_start_slack_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6}
 """Added for a solve started from a neighbour's primal and dual solution (continuation along a sweep):
