@@ -45,6 +45,9 @@ const heightCurve = (mass, sl, dir) => getJSON("/api/op3/height-curve",
   { mass: round(mass), step_length: sl, direction: dir, description: "paper" });
 const basin = (mass, hip, sl) => getJSON("/api/op3/basin",
   { mass: round(mass), hip_height: round(hip), step_length: sl, description: "paper" });
+/** The stored MuJoCo validation rows of a model (ideal servos: the NLP's own dynamics), [] before the
+ * simulation suite is built. */
+const simulated = (model) => getJSON("/api/simulations", { model, variant: "ideal" }).then((r) => r.rows);
 const lifting = (task, constraint, mass = 0.6) => getJSON("/api/lifting", { task, constraint, mass });
 
 /** The onset CoM height of a height curve's point nearest a hip height. */
@@ -71,6 +74,7 @@ export async function loadData(s) {
     d.curves = wanted.map((c, i) => ({ ...c, curve: curves[i] }));
     d.selectedCurve = d.curves.find((c) => sameValue(c.ts, s.torque_scale) && sameValue(c.bs, s.bos_scale))?.curve ?? null;
     d.point = await reducedPoint(s.torque_scale, s.bos_scale, dir, s.mass, d.selectedCurve);
+    d.simulated = (await simulated("reduced")).filter((r) => r.direction === dir);
   }
   const sls = op3StepLengths(dir);
   d.op3 = { stepLengths: sls, curves: {}, masses: [] };
@@ -87,6 +91,7 @@ export async function loadData(s) {
     d.op3.basinZ = comHeight(d.op3.curves[sl][d.op3.masses.indexOf(d.op3.mass)], s.hip_height);
     d.op3.basins = await Promise.all([0, d.op3.mass].map((m) => basin(nearest(d.op3.masses, m), s.hip_height, sl)));
     d.op3.basinJob = basinJob(d.op3.mass, s.hip_height, sl);
+    d.op3.simulated = (await simulated("op3")).filter((r) => r.direction === dir || r.com_x !== null);
   }
   if (s.show_lifting && catalogue.lifting) {
     const [hold, holdCop, release] = await Promise.all([lifting("hold", "bsb"), lifting("hold", "cop-margin"),

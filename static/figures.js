@@ -6,6 +6,7 @@ import { fmt } from "./util.js";
 export const COLORS = {
   cop: "#0072b2", both: "#cc79a7", torque: "#d55e00", speed: "#e69f00", other: "#8c959f", infeasible: "#e6e8eb",
   lipm: "#222", copMargin: "#8c564b", selected: "#111", basin0: "#0072b2", basin: "#d55e00", limit: "#8c959f",
+  simBalanced: "#009e73", simOther: "#000000",
 };
 /** Colours for a few unordered series (joints, step lengths). */
 export const SERIES = ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000"];
@@ -178,4 +179,30 @@ export function narrowLayout(fig) {
   const out = { ...L, title, margin, font: { ...L.font, size: 11 } };
   if (legend) out.legend = legend;
   return { ...fig, layout: out };
+}
+
+/** MuJoCo's verdict on each push of k x BSB of stored validation rows (issue 14), at (xOf(row), k x the
+ * row's BSB): a circle where the simulated robot balanced, a triangle where it did not (tipped, slipped
+ * or fell: the hover says which). `axes` names the
+ * subplot; the legend entries come once (`showlegend`), and not at all where no row has a push. */
+export function simulatedPushes(rows, xOf, axes = {}, showlegend = true) {
+  const sets = { balanced: { x: [], y: [], text: [] }, other: { x: [], y: [], text: [] } };
+  for (const r of rows) {
+    const x = xOf(r);
+    if (x === null || x === undefined || r.bsb_velocity === null) continue;
+    for (const p of r.pushes) {
+      const set = p.balanced ? sets.balanced : sets.other;
+      set.x.push(x);
+      set.y.push(p.k * r.bsb_velocity);
+      set.text.push(`${fmt(p.k, 3)} × BSB: ${p.outcome}`);
+    }
+  }
+  return [["balanced", "sim. balanced", "circle-open", COLORS.simBalanced],
+    ["other", "sim. failed", "triangle-down-open", COLORS.simOther]]
+    .filter(([key]) => sets[key].x.length)
+    .map(([key, name, symbol, color]) => ({
+      type: "scatter", mode: "markers", name, legendgroup: name, showlegend, ...axes, ...sets[key],
+      marker: { symbol, size: 7, color, line: { color, width: 1.5 } }, cliponaxis: false,
+      hovertemplate: "%{text}<br>push %{y:.3f} m/s<extra>MuJoCo, ideal servos</extra>",
+    }));
 }

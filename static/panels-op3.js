@@ -1,7 +1,7 @@
 /* The OP3 humanoid's panels, Figs. 6 to 9, and the basins and pendulum criteria the lifting panels reuse. */
 import { FOOT_LENGTH, G } from "./catalogue.js";
-import { axis, BASE_LAYOUT, bsbAxisTitle, bsbVsMass, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, LEGEND_BELOW_WIDE, massLine, RAMP_SCALE, rampOf, SERIES } from "./figures.js";
-import { fmt, interp } from "./util.js";
+import { axis, BASE_LAYOUT, bsbAxisTitle, bsbVsMass, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, LEGEND_BELOW_WIDE, massLine, RAMP_SCALE, rampOf, SERIES, simulatedPushes } from "./figures.js";
+import { fmt, interp, sameValue } from "./util.js";
 
 const slLabel = (sl) => (sl > 0 ? `sl = ${fmt(sl / FOOT_LENGTH, 1)} fl (BoS ${fmt(1 + sl / FOOT_LENGTH, 1)} fl)` : "sl = 0 (BoS = fl)");
 
@@ -30,6 +30,12 @@ function heightOverlays(s, sl, zs, axisIds) {
 }
 
 /** Figs. 6 and 8: a quantity of the OP3 BSB points vs CoM height, one curve per mass, per step length. */
+/** The onset CoM height of a validation row's pose: its curve's point at the row's hip height. */
+function rowComHeight(o, sl, r) {
+  const i = o.masses.findIndex((m) => sameValue(m, r.mass));
+  return i < 0 ? null : (o.curves[sl][i].points.find((p) => sameValue(p.hip_height, r.hip_height))?.com_y ?? null);
+}
+
 function op3HeightFigure(d, title, yTitle, value, withOverlays) {
   const s = d.state;
   const o = d.op3;
@@ -58,6 +64,8 @@ function op3HeightFigure(d, title, yTitle, value, withOverlays) {
     if (withOverlays) {
       const zs = o.curves[sl][0].points.map((p) => p.com_y).sort((a, b) => a - b);
       traces.push(...heightOverlays(s, sl, zs, ids));
+      const sims = (o.simulated ?? []).filter((r) => r.com_x === null && sameValue(r.step_length, sl));
+      traces.push(...simulatedPushes(sims, (r) => rowComHeight(o, sl, r), { xaxis: ids.x, yaxis: ids.y }, k === 0));
     }
   });
   // The masses are many and ordered, so a colour bar names them better than a legend would.
@@ -238,6 +246,11 @@ export function fig9(d) {
   const loaded = o.mass > 0 && basinSampled(b) ? basinOf(b, o.mass) : [];
   traces.push(...loaded);
   if (o.basinZ && basinSampled(b)) traces.push(...basinOverlays(s, b, o.basinStep, o.basinZ));
+  // MuJoCo's pushes from the basin's sampled CoM positions, for the masses drawn.
+  const drawn = [0, ...(loaded.length ? [o.mass] : [])];
+  const sims = (o.simulated ?? []).filter((r) => r.com_x !== null && sameValue(r.hip_height, s.hip_height)
+    && sameValue(r.step_length, o.basinStep ?? 0) && drawn.some((m) => sameValue(m, r.mass)));
+  traces.push(...simulatedPushes(sims, (r) => r.com_x));
   if (clicked.basin) {
     traces.push({ type: "scatter", mode: "markers", name: "tested state", x: [clicked.basin.x], y: [clicked.basin.v],
       marker: { symbol: "x", size: 12, color: clicked.basin.inside ? "#2da44e" : "#cf222e", line: { width: 2 } },

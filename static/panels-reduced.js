@@ -1,7 +1,7 @@
 /* The reduced-order mechanism's panels: Figs. 4 and 5, the limiting-constraint bands, the selected motion. */
 import { BOS_REF, QDOT_MAX, TAU_REF } from "./catalogue.js";
 import { pointAt } from "./data.js";
-import { ACTIVE_LABEL, axis, BASE_LAYOUT, bsbVsMass, classify, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, massAxis, massLine, rampOf, scaleLabel, SERIES } from "./figures.js";
+import { ACTIVE_LABEL, axis, BASE_LAYOUT, bsbVsMass, classify, COLORS, emptyFigure, extent, layout, LEGEND_BELOW, massAxis, massLine, rampOf, scaleLabel, SERIES, simulatedPushes } from "./figures.js";
 import { fmt, interp, sameValue } from "./util.js";
 
 /** Fig. 4: BSB vs object mass for a family of conditions, with critical/transition markers. */
@@ -63,6 +63,9 @@ export function fig4(d, family) {
     marker: { symbol: "circle-open", size: 9, color: "#111", line: { width: 2 } },
     hovertemplate: "critical mass %{x:.3f} kg<br>peak BSB %{y:.3f} m/s<br>%{text}<extra></extra>",
   });
+  // MuJoCo's pushes of the selected condition, where the validation suite simulated it.
+  const sims = (d.simulated ?? []).filter((r) => sameValue(r.torque_scale, s.torque_scale) && sameValue(r.bos_scale, s.bos_scale));
+  traces.push(...simulatedPushes(sims, (r) => r.mass));
   const pending = !d.selectedStored;
   traces.push(...marks, selectedPoint(s.mass, d.selectedCurve && pointAt(d.selectedCurve, s.mass), pending));
   const extra = { legend: LEGEND_BELOW, margin: { ...BASE_LAYOUT.margin, b: 110 } };

@@ -144,6 +144,50 @@ def test_fig10_draws_every_reported_optimum_of_both_holds_distinguishably(page):
     assert {ln["meta"]["constraint"] for ln in lines} == {"bsb", "cop-margin"}
 
 
+def simulated_marks(page, panel: str) -> dict[str, list]:
+    """The (x, y) points of a panel's simulated-push traces, by outcome, sorted."""
+    marks = page.evaluate("""(id) => document.getElementById(id).data
+        .filter((t) => t.name && t.name.startsWith('sim. '))
+        .map((t) => [t.name, Array.from(t.x).map((x, i) => [x, t.y[i]])])""", panel)
+    out: dict[str, list] = {"sim. balanced": [], "sim. failed": []}
+    for name, points in marks:
+        out[name] += points
+    return {name: sorted(points) for name, points in out.items()}
+
+
+def stored_pushes(rows: list[dict], x) -> dict[str, list]:
+    """The same points from the stored validation rows, each push at (x(row), k x the row's BSB)."""
+    out: dict[str, list] = {"sim. balanced": [], "sim. failed": []}
+    for row in rows:
+        for push in row["pushes"]:
+            name = "sim. balanced" if push["balanced"] else "sim. failed"
+            out[name].append([x(row), push["k"] * row["bsb_velocity"]])
+    return {name: sorted(points) for name, points in out.items()}
+
+
+def test_simulated_pushes_are_marked_where_mujoco_ran_them(page, live):
+    """Fig. 4 marks each stored MuJoCo push of the selected condition, Fig. 6 those of the OP3 poses,
+    balanced or not as the simulation said, at k x BSB."""
+    state = page.evaluate("Object.fromEntries(new URLSearchParams(location.search))")
+    ts, bs = float(state.get("torque_scale", 1)), float(state.get("bos_scale", 1))
+    reduced = [r for r in httpx.get(f"{live.url}/api/simulations", params={"model": "reduced", "variant": "ideal"})
+               .json()["rows"] if r["direction"] == "forward" and (r["torque_scale"], r["bos_scale"]) == (ts, bs)]
+    if not reduced:
+        pytest.skip("no validation rows of the selected condition in this database")
+    expected = stored_pushes(reduced, lambda r: r["mass"])
+    assert expected["sim. balanced"] and expected["sim. failed"]
+    drawn = simulated_marks(page, "fig4_torque")
+    for name, points in expected.items():
+        assert np.allclose(drawn[name], points), name
+    op3 = [r for r in httpx.get(f"{live.url}/api/simulations", params={"model": "op3", "variant": "ideal"})
+           .json()["rows"] if r["com_x"] is None and r["direction"] == "forward"]
+    if op3:
+        drawn = simulated_marks(page, "fig6")
+        expected = stored_pushes(op3, lambda r: 0.0)
+        for name, points in expected.items():  # x is the pose's CoM height, read off its curve
+            assert sorted(y for _, y in drawn[name]) == pytest.approx(sorted(y for _, y in points)), name
+
+
 def livepage_viewer_port(page) -> int:
     return int(page.evaluate("fetch('/api/viewer').then((r) => r.json()).then((v) => v.port)"))
 
