@@ -63,6 +63,7 @@ COLORS: dict[str, RGB] = {
     "joint_mass": (52, 101, 164),
     "object": (230, 145, 56),
     "com": (214, 39, 40),
+    "com_plan": (140, 150, 165),
     "cop": (44, 160, 44),
     "force": (44, 160, 44),
     "bos": (255, 205, 80),
@@ -114,6 +115,7 @@ class Animation:
     arrows: np.ndarray  # (n_frames, n_contacts, 2, 3): start and end of each contact-force arrow
     bos: np.ndarray  # (2, 3): heel and toe ends of the base of support on the ground
     push: np.ndarray | None = None  # (2, 3): the push, from the CoM at the onset along its velocity
+    paths: tuple[tuple[str, np.ndarray, RGB], ...] = ()  # (name, (k, 3) points, colour): drawn whole, still
 
     def camera(self) -> tuple[np.ndarray, np.ndarray]:
         """A side view (position, look-at) framing the robot and its support over the whole motion:
@@ -419,7 +421,10 @@ def animation_from_simulation(result: dict, run: dict, urdf: str | Callable[[str
     push = None if k is None else _push({"velocity": run["initial_velocity"]}, com[0])
     what = "lifting trajectory tracked" if k is None else f"push {k:g} x BSB"
     title = f"{_title(result)} · simulated ({run['variant']}): {what} → **{run['outcome']}**"
-    return Animation(title, t, tuple(bodies + ghost), np.zeros((n, 0, 2, 3)), plan.bos, push)
+    # The two CoM paths whole, the simulated one beside the planned one: where they part is the tracking
+    # error (or, above the BSB, the fall) at a glance, without playing the motion.
+    paths = (("com/simulated", com, COLORS["com"]), ("com/planned", plan.body("com").position, COLORS["com_plan"]))
+    return Animation(title, t, tuple(bodies + ghost), np.zeros((n, 0, 2, 3)), plan.bos, push, paths)
 
 
 _TITLE_UNITS = {"mass": "kg", "hip_height": "m", "step_length": "m", "com_x": "m", "torque_scale": "x tau_ref",
@@ -513,6 +518,9 @@ class _View:
             # The BoS is drawn as a strip on the ground just in front of the feet, so they don't hide it.
             self._handles["/bos"] = scene.add_line_segments(
                 "/bos", anim.bos[None] + [0.0, -0.035, 0.001], COLORS["bos"], thickness=0.008)
+            for name, points, color in anim.paths:
+                self._handles[f"/paths/{name}"] = scene.add_line_segments(
+                    f"/paths/{name}", np.stack([points[:-1], points[1:]], axis=1), color, thickness=0.003)
             self._anim, self._clock, self._frame = anim, 0.0, None
             self.client.camera.position, self.client.camera.look_at = anim.camera()
             _hide_notice(self.client)  # again: a client may show it after it connected

@@ -36,6 +36,18 @@ def test_a_condition_is_missing_until_both_variants_are_stored(tmp_path):
     assert suite._missing(store, keys) == keys[1:]
 
 
+def test_a_change_of_the_simulation_settings_retires_the_stored_rows(tmp_path):
+    from bsb_explorer.simulation.settings import settings
+
+    condition = suite.conditions("op3")[0]
+    Store(tmp_path / "s.sqlite").put_simulations([_row(condition, "ideal")])
+    assert len(Store(tmp_path / "s.sqlite").simulations("op3")) == 1
+    stiffer = lambda: settings() | {"controller": {**settings()["controller"], "kp": 30.0}}  # noqa: E731
+    changed = Store(tmp_path / "s.sqlite", simulation_settings=stiffer)
+    assert changed.simulations("op3") == [] and changed.simulation_counts() == {}
+    assert suite._missing(changed, [condition]) == [condition]
+
+
 @pytest.mark.slow
 def test_the_lifting_family_builds_once_and_then_is_skipped(tmp_path):
     db = tmp_path / "bsb.sqlite"

@@ -57,6 +57,16 @@ def test_the_plan_is_a_ghost_on_the_same_clock_and_the_push_an_arrow(result, fal
     assert "1.3 x BSB" in anim.title and fall["outcome"] in anim.title
 
 
+def test_the_simulated_com_path_is_drawn_beside_the_planned_one(result, fall):
+    anim = viewer.animation_from_simulation(result, fall)
+    paths = {name: points for name, points, _ in anim.paths}
+    assert np.allclose(paths["com/simulated"][:, [0, 2]], fall["com"])
+    plan = viewer.animation_from_result(result)
+    assert np.allclose(paths["com/planned"], plan.body("com").position)
+    # pushed past the BSB the robot leaves the plan: the paths part
+    assert np.abs(paths["com/simulated"][-1] - paths["com/planned"][-1]).max() > 0.01
+
+
 class RecordingViewer:
     """Stands in for the viser viewer in the route test: records what it was asked to show."""
 

@@ -82,7 +82,8 @@ class _Problem:
         """The same NLP with IPOPT started from given multipliers (built once, on first use: a
         single solve never needs it, and it costs as much to build as the cold one)."""
         if self._warm is None:
-            self._warm = ca.nlpsol("op3_bsb_warm", "ipopt", self.nlp, {**self.opts, "ipopt": {**self.opts["ipopt"], **WARM_IPOPT}})
+            options = {**self.opts, "ipopt": {**self.opts["ipopt"], **WARM_IPOPT}}
+            self._warm = ca.nlpsol("op3_bsb_warm", "ipopt", self.nlp, options)
         return self._warm
 
 
@@ -135,7 +136,8 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     objective = -sign * outs["com_vel"][0, first]
     nlp = {"x": ca.vertcat(x, ca.vec(U)), "p": ca.vertcat(m, sign), "f": objective, "g": g}
     # NaNs at trial points (a leg out of reach) are expected: IPOPT steps back from them
-    opts = {"ipopt": IPOPT | {"max_cpu_time": MAX_CPU_S}, "print_time": False, "expand": True, "show_eval_warnings": False}
+    opts = {"ipopt": IPOPT | {"max_cpu_time": MAX_CPU_S}, "print_time": False, "expand": True,
+            "show_eval_warnings": False}
     solver = ca.nlpsol("op3_bsb", "ipopt", nlp, opts)
 
     lbx = np.full((n, nz), -np.inf)

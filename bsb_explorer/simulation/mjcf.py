@@ -19,9 +19,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-from bsb_explorer.dynamics.tree import PlanarJoint
+if TYPE_CHECKING:  # the tree loads CasADi and Pinocchio; `simulation.settings` reads this module without them
+    from bsb_explorer.dynamics.tree import PlanarJoint
 
 Variant = Literal["ideal", "servo"]
 TIMESTEP = 0.0005

@@ -21,23 +21,7 @@ from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import op3_bsb
 from bsb_explorer.problems import op3_formulation as formulation
 from bsb_explorer.problems.op3_settings import IPOPT
-
-MARGIN_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 3, "max_iter": 60,
-                "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8, "slack_bound_frac": 1e-8,
-                "mu_init": 1e-4}
-"""Looser than the BSB's own tolerances, and an iteration cap: the margin need not be optimal, the plan
-only feasible with a wide one, so the last iterate is kept if it is feasible (`FEASIBLE`). A cap on
-iterations, not on time: a CPU-time limit (4 s, once) cut the same solve at different iterates on a
-loaded and a quiet machine, and on the loaded one at an infeasible one. The start is a feasible plan,
-so IPOPT is told not to push it off its bounds (its default push put the first iterate 73 N or
-rad/s^2 out of feasibility, measured, and the solve took 27 iterations of 0.4 s to come back).
-Measured at 0.6 kg, hip 0.19 m, sl = 0, on the model before issue 13: k = 0.5 and 0.9 converged in 18
-and 25 iterations (margins 0.51, 0.05), k = 0.8 had a feasible margin of 0.19 after 30; k = 0.95,
-where the push leaves little room, still iterated after 150 iterations (280 s) at a margin of 0.063.
-On the issue-13 model k = 0.8 converges in 47 iterations (margin 0.22); after 30 its iterate was
-not feasible, hence the cap of 60."""
-FEASIBLE = 1e-6
-"""Largest row or bound violation of a kept iterate (rows are scaled to the weight and the limits)."""
+from bsb_explorer.simulation.settings import FEASIBLE, MARGIN_IPOPT
 
 _SOLVERS: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
 """Margin solvers by the id of their BSB problem (`op3_bsb.problem` keeps every one for the process)."""

@@ -16,6 +16,7 @@ import numpy as np
 
 from bsb_explorer.conditions import Op3Condition, ReducedCondition
 from bsb_explorer.simulation.controller import SERVO_RATE, TorqueLimits
+from bsb_explorer.simulation.settings import FREE_SPLIT, MARGIN_BISECTIONS
 
 
 @dataclass(frozen=True)
@@ -70,8 +71,6 @@ def static_reference(q: np.ndarray, tau: np.ndarray) -> Reference:
 
 
 # --- reduced mechanism ------------------------------------------------------------------------------
-MARGIN_BISECTIONS = 7
-"""Bisection steps on the limit scale of a plan from the start (resolution 1/128 of [0, 1])."""
 
 
 def widest_margin_plan(problem, args: tuple, bsb, qdot0: np.ndarray):
@@ -140,9 +139,6 @@ def reduced_push(condition: ReducedCondition, k: float, bsb=None) -> Push:
 
 
 # --- OP3 ------------------------------------------------------------------------------------------
-FREE_SPLIT = (0.5, 0.5, 0.5)
-"""Contact split (alpha1, alpha2, alpha5) of the static torques that hold the pose before the push:
-half the weight on foot 1, no friction, its CoP at the sole centre; foot 2 takes the rest."""
 
 
 def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push:

@@ -13,15 +13,7 @@ from __future__ import annotations
 from bsb_explorer.dynamics.tree import PlanarJoint
 from bsb_explorer.models.reduced import ReducedMechanism
 from bsb_explorer.simulation.mjcf import Geom, PlanarSpec, Sole
-
-SUPPORT_MASS = 0.05
-"""kg. The paper's support link is massless, but in MuJoCo a massless body on the planar root makes
-the mass matrix singular (its pitch and joint 1 turn the same masses about the same point), and a
-very light one (5 g, tried) makes quiet standing unstable on the soft contact. 50 g, 2.5 % of the
-lightest mechanism, stands still; its weight would let the sole carry 2.5 % more moment than the
-NLP's CoP bound, so the simulated sole is shortened by the same fraction (`sole_length`)."""
-LIMB_RADIUS = 0.015
-"""Radius (m) of the capsules that only detect a limb touching the ground."""
+from bsb_explorer.simulation.settings import LIMB_RADIUS, SUPPORT_MASS
 
 
 def _root(support_mass: float = 0.0, support_inertia: float = 0.0) -> list[PlanarJoint]:

@@ -16,18 +16,7 @@ import numpy as np
 
 from bsb_explorer.simulation import controller, mjcf, outcome
 from bsb_explorer.simulation.reference import Push, Reference
-
-SETTLE_TIME = 0.3
-"""s of quiet standing before the push: ten contact time constants, the contact forces have settled."""
-HOLD_TIME = 1.5
-"""s simulated after the plan ends, holding its final state: long enough for a fall to reach the ground
-(the reduced mechanism topples in about 0.5 s) and for a recovery to come to rest."""
-FALL_TAIL = 0.2
-"""s simulated after a fall is detected, to show it, before the run stops early."""
-RECORD_EVERY = 4
-"""Servo ticks between recorded samples (500 Hz): events of a few milliseconds are still seen."""
-OUTPUT_RATE = 100.0
-"""Hz of the signals in a result (the classification uses every servo tick)."""
+from bsb_explorer.simulation.settings import FALL_TAIL, HOLD_TIME, OUTPUT_RATE, RECORD_EVERY, SETTLE_TIME
 
 
 @lru_cache(maxsize=32)

@@ -7,12 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 
-K_GRID = (0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2)
-"""Push scales of every condition (the issue's grid)."""
-BISECTIONS = 4
-"""Bisection steps for the largest balancing k between two grid values (resolution <= 0.1 / 16)."""
-K_CEILING = 2.0
-"""Upper end of the bisection when every grid push balances."""
+from bsb_explorer.simulation.settings import BISECTIONS, K_CEILING, K_GRID
 
 _KEEP = ("outcome", "balanced", "recovered", "reference", "foot_tilt_max", "contact_changes", "settle_time",
          "initial_velocity")

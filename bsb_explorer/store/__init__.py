@@ -34,6 +34,7 @@ import zstandard
 
 from .. import registry
 from ..blobs import digits as blob_digits
+from ..simulation.settings import settings as simulation_settings
 from .files import copy_database
 from .job_rows import ACTIVE_STATES, JOB_STATES, JobRows, QueueFull
 from .results import POINT_FIELDS, ModelUnavailable, Results, csv_chunks, rows_to_csv
@@ -41,8 +42,9 @@ from .schema import KEYED_VERSION, PAGE_SIZE, SCHEMA_VERSION, condition_columns,
 from .shipping import FileInUse, Shipping
 from .simulations import Simulations
 
-__all__ = ["ACTIVE_STATES", "JOB_STATES", "PAGE_SIZE", "FileInUse", "POINT_FIELDS", "SCHEMA_VERSION", "ModelUnavailable",
-           "QueueFull", "Store", "blob_digits", "condition_columns", "copy_database", "csv_chunks", "rows_to_csv"]
+__all__ = ["ACTIVE_STATES", "JOB_STATES", "PAGE_SIZE", "POINT_FIELDS", "SCHEMA_VERSION", "FileInUse",
+           "ModelUnavailable", "QueueFull", "Store", "blob_digits", "condition_columns", "copy_database", "csv_chunks",
+           "rows_to_csv"]
 
 WriteListener = Callable[[int, list[dict]], None]
 """Told of each write of results: (the generation before it, the rows and curve conditions written)."""
@@ -52,11 +54,14 @@ class Store(Results, JobRows, Shipping, Simulations):
     """The results and jobs of one SQLite file; safe to share between threads (one connection each)."""
 
     def __init__(self, path: str | Path, readonly: bool = False,
-                 settings: Callable[[str], dict] = registry.settings) -> None:
+                 settings: Callable[[str], dict] = registry.settings,
+                 simulation_settings: Callable[[], dict] = simulation_settings) -> None:
         """The store of the file at `path`; `settings(model)` gives the solver settings whose hash the
-        store files new results under and serves (default: the registered families' own)."""
+        store files new results under and serves (default: the registered families' own), and
+        `simulation_settings()` those of the MuJoCo runs, hashed with them for simulation rows."""
         self.path = Path(path)
         self._solver_settings = settings
+        self._simulation_settings = simulation_settings
         self.readonly = readonly
         self._local = threading.local()
         self._connections: list[sqlite3.Connection] = []

@@ -3,8 +3,10 @@ versions, so files written before them (the shipped one) read unchanged:
 - `simulations`: validation rows, one per condition and variant, with the pushes and the largest
   balancing k (`simulation.validate`), or a lifting task's run (`validate.lift_row`);
 - `simulation_runs`: single simulated runs with their motion (`cases`; what a queued simulation
-  makes), keyed by condition, push scale, variant and the family's settings hash, the run as a
-  compressed blob of 4 significant digits (0.1 mm on the CoM height)."""
+  makes), keyed by condition, push scale and variant, the run as a compressed blob of 4 significant
+  digits (0.1 mm on the CoM height).
+Both file a row under `simulation_hash`: the BSB family's settings hash and the simulation's own
+settings (`simulation.settings`) together, so a change of either retires the rows it makes stale."""
 
 from __future__ import annotations
 
@@ -24,11 +26,17 @@ limit, a basin's com_x) does not give a column TEXT affinity, which would turn l
 
 
 class Simulations:
-    """The `simulations` table (a part of `Store`, which provides `db`, `_write` and `settings`)."""
+    """The `simulations` table (a part of `Store`, which provides `db`, `_write`, `settings` and
+    `_simulation_settings`)."""
 
     db: sqlite_utils.Database
     _write: Callable
     settings: Callable[[str], tuple[dict, str]]
+    _simulation_settings: Callable[[], dict]
+
+    def simulation_hash(self, model: str) -> str:
+        """The hash the simulation rows of `model` are filed under and served by."""
+        return stable_hash({"bsb": self.settings(model)[1], "simulation": self._simulation_settings()})
 
     def put_simulations(self, rows: Iterable[dict]) -> int:
         """Store validation rows (or a lifting task's run, `validate.lift_row`), keyed by condition, variant
@@ -36,7 +44,7 @@ class Simulations:
         records = []
         for row in rows:
             condition = registry.parse_condition(row["condition"]["model"], row["condition"])
-            settings_hash = self.settings(condition.model)[1]
+            settings_hash = self.simulation_hash(condition.model)
             key = stable_hash({"condition": condition.key(), "settings": settings_hash, "variant": row["variant"]})
             records.append({
                 "key": key, "model": condition.model, "settings_hash": settings_hash, "variant": row["variant"],
@@ -58,7 +66,7 @@ class Simulations:
         if "simulations" not in self.db.table_names():
             return []
         sql = "SELECT * FROM simulations WHERE model = ? AND settings_hash = ?"
-        args = [model, self.settings(model)[1]]
+        args = [model, self.simulation_hash(model)]
         if variant is not None:
             sql, args = sql + " AND variant = ?", [*args, variant]
         rows = dicts(self.db.execute(sql, args))
@@ -72,19 +80,19 @@ class Simulations:
             return {}
         rows = self.db.execute("SELECT model, variant, settings_hash, COUNT(*) FROM simulations "
                                "GROUP BY model, variant, settings_hash").fetchall()
-        return {f"{m}/{v}": n for m, v, h, n in rows if h == self.settings(m)[1]}
+        return {f"{m}/{v}": n for m, v, h, n in rows if h == self.simulation_hash(m)}
 
     def simulation_run_key(self, condition, velocity_scale: float | None, variant: str) -> str:
         """The storage key of one simulated run (a lifting task's has no push scale)."""
         k = None if velocity_scale is None else round(float(velocity_scale), 9)
-        return stable_hash({"condition": condition.key(), "settings": self.settings(condition.model)[1],
+        return stable_hash({"condition": condition.key(), "settings": self.simulation_hash(condition.model),
                             "variant": variant, "k": k})
 
     def put_simulation_run(self, run: dict) -> str:
         """Store one simulated run (`cases.simulate_*`'s result, which names its condition); returns its key."""
         condition = registry.parse_condition(run["condition"]["model"], run["condition"])
         key = self.simulation_run_key(condition, run.get("velocity_scale"), run["variant"])
-        record = {"key": key, "model": condition.model, "settings_hash": self.settings(condition.model)[1],
+        record = {"key": key, "model": condition.model, "settings_hash": self.simulation_hash(condition.model),
                   "variant": run["variant"], "velocity_scale": run.get("velocity_scale"), "outcome": run["outcome"],
                   "blob": blobs.encode(dumps(blobs.significant(run, blobs.DEFAULT_DIGITS))),
                   "created": time.time()}
