@@ -5,8 +5,9 @@ back to IPOPT from the neighbour and then cold where SQP does not converge), and
 re-solves cold wherever a point dips below both neighbours (the NLPs have several local optima).
 A downward walk as well was measured over Table I: it bettered 1 of 1038 solves, by 2e-5 m/s, for
 a third of the time, so it is not run. It then refines the critical mass (golden section), the
-transition mass and the largest feasible mass (bisection) below the grid, all with real solves; a
-refined point below the chord of the grid gets IPOPT's second opinion (`reduced_settings.CHORD_TOL`).
+transition mass and the largest feasible mass (bisection, IPOPT first) below the grid, all with real
+solves; a refined point below the chord of the grid gets IPOPT's second opinion
+(`reduced_settings.CHORD_TOL`).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from .analysis.transition import analytic_transition_mass, static_holding_mass
 from .conditions import ReducedCondition, stamp
 from .family import MASS_STEP
 from .problems.reduced_bsb import RawSolution, ReducedBSB, reduced_problem
-from .problems.reduced_settings import CHORD_TOL, Discretisation
+from .problems.reduced_settings import CHORD_TOL, MAX_FEASIBLE_SQP, Discretisation
 
 Progress = Callable[[int, int], None]
 TABLE1 = [(0.2, 1.0), (0.3, 1.0), (0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0), (2.0, 2.0)]
@@ -163,8 +164,11 @@ def _summarise(curve: _Curve, grid: list[float], first_infeasible: float | None,
 
     max_feasible = grid[-1]
     if first_infeasible is not None:
+        # Past the last feasible grid mass the warm SQP mostly meets infeasible QPs and runs to its
+        # iteration limit before IPOPT is asked anyway (at (1.5, 1): 30-160 ms of each 125-255 ms
+        # verdict, measured), so these solves start with IPOPT from the neighbour (`MAX_FEASIBLE_SQP`).
         def infeasible(mass: float) -> bool:
-            return not curve.solve(mass, curve.nearest_feasible(mass)).success
+            return not curve.solve(mass, curve.nearest_feasible(mass), sqp=MAX_FEASIBLE_SQP).success
 
         # Each step costs an infeasibility verdict, the slowest solve there is: stop at grid / 8.
         max_feasible = bisect(infeasible, grid[-1], first_infeasible, 3)[0]

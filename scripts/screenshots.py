@@ -54,7 +54,8 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         db = livepage.working_db(Path(tmp) / "bsb.sqlite")
-        with livepage.live_server(db, workers=0) as live, livepage.chromium() as browser:
+        # One worker, as `bsb-explorer serve` runs: push and recover simulates what the store lacks.
+        with livepage.live_server(db, workers=1) as live, livepage.chromium() as browser:
             if args.simulation_only:
                 simulation_pair(browser, live, db, args.out / "simulation_pair.png")
                 print(args.out / "simulation_pair.png")

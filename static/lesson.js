@@ -35,6 +35,18 @@ export function eq10Note(summary, torqueScale, bosScale) {
 }
 
 /** The stored reduced summary of (ts, bs) forward, or null. */
+/** What Fig. 7 says of one step length's mass curve, read at CoM Y = 0.22 m (the fit over the hip heights). */
+function op3Trade(curve) {
+  const r = curve?.com_y_reading;
+  if (r?.critical_mass === null || r?.critical_mass === undefined) return "not stored";
+  const v0 = r.mass_curve.find((p) => p.mass === 0)?.velocity;
+  const gain = v0 ? ` (${fmt(100 * (r.peak_velocity / v0 - 1), 0)} % above its value at 0 kg)` : "";
+  const [lo, hi] = r.critical_mass_interval;
+  return r.critical_mass_interval_open[1]
+    ? `still rising at the heaviest object solved, ${fmt(hi, 1)} kg${gain}`
+    : `highest at ${fmt(r.critical_mass, 2)} kg${gain}, within 0.5 % of that from ${fmt(lo, 2)} to ${fmt(hi, 2)} kg`;
+}
+
 const summaryOf = (ts, bs) => catalogue.reduced.get(reducedKey(ts, bs, "forward")) ?? null;
 // The slider moves in 0.05 kg steps: a lesson's mass is the stored sample nearest what it asks for.
 const onSlider = (m) => Math.round(m / 0.05) * 0.05;
@@ -111,9 +123,13 @@ export const STEPS = [
         return c?.critical_mass == null ? null : { x: c.critical_mass, y: c.peak_velocity ?? c.summary?.peak_velocity };
       }, "OP3 critical mass"]],
     },
-    text: (d) => `The whole-body OP3 shows the reduced model's trade: the BSB against CoM height for each object mass`
-      + ` (Fig. 6, ${fmt(d.op3?.mass, 1)} kg drawn bold) and against the object mass at one height (Fig. 7), where it`
-      + ` peaks at a critical mass too. A longer step (right subplot) widens the base of support.`,
+    text: (d) => {
+      const [together, step] = d.op3?.massCurves ?? [];
+      return `The whole-body OP3: the BSB against CoM height for each object mass (Fig. 6, ${fmt(d.op3?.mass, 1)} kg`
+        + ` drawn bold) and against the object mass at CoM Y = 0.22 m (Fig. 7). With the robot's own joint ranges`
+        + ` the trade is weak: with the feet together the BSB is ${op3Trade(together)}; with a half-foot step (right`
+        + ` subplot, a wider base of support) it is ${op3Trade(step)}.`;
+    },
   },
   {
     title: "Lifting: a BSB constraint keeps the lift safe",

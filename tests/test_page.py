@@ -379,6 +379,15 @@ def test_lesson_steps_by_link_buttons_and_keys(live, browser):
         page.click("#lesson-next")
         page.click("#lesson-next")
         page.wait_for_function("document.getElementById('lesson').dataset.drawn === '5'")
+        # The OP3 step says what Fig. 7's stored curves say, read at CoM Y = 0.22 m.
+        readings = [httpx.get(live.url + "/api/op3/mass-curve", params={
+            "com_y": 0.22, "step_length": sl, "direction": "forward", "description": "paper"}).json()["com_y_reading"]
+            for sl in (0.0, 0.0635)]
+        text = page.text_content("#lesson_text")
+        for r in readings:
+            said = f"{r['critical_mass_interval'][1]:.1f} kg" if r["critical_mass_interval_open"][1] \
+                else f"highest at {r['critical_mass']:.2f} kg"
+            assert said in text, (said, text)
         page.keyboard.press("Escape")
         page.wait_for_function("document.getElementById('lesson').hidden")
         assert "lesson=" not in page.url

@@ -30,6 +30,9 @@ from .reduced_settings import FRESH_SQP, IPOPT_OPTIONS, MAX_ITER, SQP_OPTIONS, D
 
 ACTIVE_TOL = 1e-3  # relative closeness to a bound that counts as active
 ACTIVE_KEYS = ("torque_t0", "torque_any", "cop", "cop_any", "velocity_limit", "friction")
+_SIGNAL_ROWS = np.cumsum([2, 2, 2, 2, 2, 1, 2, 2, 2])
+"""Row ends of q, qdot, qddot, tau, contact force, Hdot, CoM, CoM velocity, CoM acceleration in the
+trajectory evaluator's stacked output."""
 
 _LIBC = ctypes.CDLL(None)
 
@@ -246,9 +249,10 @@ class ReducedBSB:
     def trajectory(self, sol: RawSolution, times: np.ndarray) -> dict[str, np.ndarray]:
         """Joint states, torques, CoM state, contact force and CoP of a solution at `times`."""
         evaluate = self._evaluator(np.asarray(times, dtype=float))
-        q, qd, qdd, tau, force, hdot, com, com_vel, com_acc = (
-            np.asarray(a) for a in evaluate(self.control_points(sol), sol.params["m_object"])
-        )
+        # One stacked output, converted once: nine conversions of CasADi matrices cost as much as the
+        # evaluation itself (a tenth of a new curve's time went to them, measured).
+        rows = np.asarray(evaluate(self.control_points(sol), sol.params["m_object"]))
+        q, qd, qdd, tau, force, hdot, com, com_vel, com_acc = np.split(rows, _SIGNAL_ROWS[:-1])
         with np.errstate(divide="ignore", invalid="ignore"):
             cop = np.where(force[1] > 0, tau[0] / force[1], np.nan)
         return {
@@ -267,7 +271,8 @@ class ReducedBSB:
             tau = self.fns["tau"].map(k)(q, qd, qdd, m_obj)
             force, hdot = self.fns["contact"].map(k)(q, qd, qdd, m_obj)
             com = self.fns["com"].map(k)(q, qd, qdd, m_obj)
-            self._evaluators[key] = ca.Function("evaluate", [ctrl, m_obj], [q, qd, qdd, tau, force, hdot, *com])
+            stacked = ca.vertcat(q, qd, qdd, tau, force, hdot, *com)
+            self._evaluators[key] = ca.Function("evaluate", [ctrl, m_obj], [stacked])
         return self._evaluators[key]
 
     def speed_hull(self, sol: RawSolution) -> np.ndarray:

@@ -37,6 +37,10 @@ MAX_ITER = 200  # IPOPT's iteration limit
 # a worse local optimum and solved again by IPOPT from the same neighbour (`sweeps`); part of the key,
 # since it changes the stored curves.
 CHORD_TOL = 1e-3
+MAX_FEASIBLE_SQP = False
+"""Whether the bisection for the largest feasible mass tries the warm SQP first (`sweeps`): it does not,
+IPOPT from the neighbour and then cold decide there. Part of the key: where the edge is thin the two
+paths can stop on different sides of it (over Table I, 0.3 tau_ref moved from 0.6375 to 0.64375 kg)."""
 
 
 @dataclass(frozen=True)
@@ -58,5 +62,5 @@ def settings(mech: ReducedMechanism = ReducedMechanism(), disc: Discretisation =
         "discretisation": asdict(disc),
         "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter, "sqp_per_solve": FRESH_SQP},
         "formulation": 1,
-        "sweep": {"second_opinion_below_chord": CHORD_TOL},
+        "sweep": {"second_opinion_below_chord": CHORD_TOL, "max_feasible_sqp": MAX_FEASIBLE_SQP},
     }

@@ -8,8 +8,9 @@ Four families of conditions, each built (and re-built after a physics change) on
 - `basin`: the Fig. 9 basin at hip 0.19 m, BASIN_MASS, both directions, every third CoM X;
 - `lifting`: the three stored lifting trajectories (paper Fig. 12).
 Every condition is simulated in both variants in one job, so the plans (the expensive part) are
-solved once for both. A row is keyed by the settings hash of its family, so a change of the BSB's
-physics hides the old rows and the next build of that family makes them again; rows already stored
+solved once for both. A row is keyed by the settings hash of its family and the simulation's own
+(`store.simulation_hash`), so a change of the BSB's physics or of the simulation hides the old rows
+and the next build of that family makes them again; rows already stored
 under the current hash are skipped, so an interrupted build resumes.
 """
 
