@@ -20,7 +20,7 @@ import numpy as np
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import op3_bsb
 from bsb_explorer.problems import op3_formulation as formulation
-from bsb_explorer.problems.op3_settings import IPOPT
+from bsb_explorer.problems.op3_settings import IPOPT, MAX_CPU_S
 from bsb_explorer.simulation.settings import FEASIBLE, MARGIN_IPOPT
 
 _SOLVERS: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
@@ -90,7 +90,10 @@ def _solver(prob) -> tuple[ca.Function, np.ndarray, np.ndarray]:
         g = ca.vertcat(nlp["g"], extra, rest)
         lbg = np.r_[prob.lbg, np.zeros(extra.shape[0] + rest.shape[0])]
         ubg = np.r_[prob.ubg, np.full(extra.shape[0], np.inf), np.zeros(rest.shape[0])]
-        opts = {**prob.opts, "ipopt": {**IPOPT, **MARGIN_IPOPT}}
+        # The iteration cap decides where a solve ends; the CPU cap (as on every OP3 NLP, outside the
+        # settings hash) only stops one stuck in MUMPS re-allocations: two margin solves of the
+        # simulation build ran 14 min without finishing an iteration count of 60.
+        opts = {**prob.opts, "ipopt": {**IPOPT, **MARGIN_IPOPT, "max_cpu_time": MAX_CPU_S}}
         solver = ca.nlpsol("op3_margin", "ipopt", {"x": ca.vertcat(x, s), "p": nlp["p"], "f": -s, "g": g}, opts)
         _SOLVERS[key] = (solver, lbg, ubg)
     return _SOLVERS[key]
