@@ -130,10 +130,14 @@ def _write_manifest(store: Store, db: Path, families: list[Family], chosen: list
     """Finalize the store and write its MANIFEST.json beside it (`_manifest`); returns the manifest."""
     models = [f.name for f in families if f.suite or f.points]
     manifest = _manifest(store, chosen, [f for f in families if f.points], models, sweeps, failed, seconds)
+    manifest_path = db.parent / paths.MANIFEST_NAME
+    before = orjson.loads(manifest_path.read_bytes()) if manifest_path.exists() else {}
+    if "simulations" in before:  # what the simulation builds recorded stays; its counts are read afresh
+        manifest["simulations"] = {**before["simulations"], "counts": store.simulation_counts()}
     store.set_meta("build_id", manifest["build_id"])
     store.finalize()
     manifest["size_bytes"] = db.stat().st_size
-    (db.parent / paths.MANIFEST_NAME).write_bytes(orjson.dumps(manifest, option=orjson.OPT_INDENT_2))
+    manifest_path.write_bytes(orjson.dumps(manifest, option=orjson.OPT_INDENT_2))
     store.close()
     return manifest
 

@@ -86,7 +86,10 @@ def test_precompute_describe_solves_nothing_and_lists_what_is_not_stored(pendulu
     store = Store(db)
     store.put_results([engine.solve(family.parse(points[0]))])
     store.close()
+    simulated = {"counts": {}, "built": "earlier", "last_build": {"conditions": 3}}
+    (tmp_path / "MANIFEST.json").write_bytes(orjson.dumps({"simulations": simulated}))
     manifest = precompute(db, suite=family.name, progress=False, describe=True)
+    assert manifest["simulations"] == simulated  # a BSB build keeps what a simulation build recorded
     assert manifest["counts"]["results"] == {"pendulum": 1}
     assert manifest["failed"] == [{"condition": family.parse(points[1]).key(), "error": "not stored"}]
     assert orjson.loads((tmp_path / "MANIFEST.json").read_bytes())["failed"] == manifest["failed"]
