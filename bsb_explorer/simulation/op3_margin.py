@@ -20,7 +20,6 @@ import numpy as np
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import op3_bsb
 from bsb_explorer.problems import op3_formulation as formulation
-from bsb_explorer.problems.op3_settings import IPOPT, MAX_CPU_S
 from bsb_explorer.simulation.settings import FEASIBLE, MARGIN_IPOPT
 
 _SOLVERS: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
@@ -90,10 +89,10 @@ def _solver(prob) -> tuple[ca.Function, np.ndarray, np.ndarray]:
         g = ca.vertcat(nlp["g"], extra, rest)
         lbg = np.r_[prob.lbg, np.zeros(extra.shape[0] + rest.shape[0])]
         ubg = np.r_[prob.ubg, np.full(extra.shape[0], np.inf), np.zeros(rest.shape[0])]
-        # The iteration cap decides where a solve ends; the CPU cap (as on every OP3 NLP, outside the
-        # settings hash) only stops one stuck in MUMPS re-allocations: two margin solves of the
-        # simulation build ran 14 min without finishing an iteration count of 60.
-        opts = {**prob.opts, "ipopt": {**IPOPT, **MARGIN_IPOPT, "max_cpu_time": MAX_CPU_S}}
+        # The BSB NLP's options under MARGIN_IPOPT: its iteration cap decides where a solve ends, and
+        # the BSB's CPU cap (`op3_settings.MAX_CPU_S`) comes along, which only stops a solve stuck in
+        # MUMPS re-allocations (two margin solves of the simulation build ran 14 min before it).
+        opts = {**prob.opts, "ipopt": {**prob.opts["ipopt"], **MARGIN_IPOPT}}
         solver = ca.nlpsol("op3_margin", "ipopt", {"x": ca.vertcat(x, s), "p": nlp["p"], "f": -s, "g": g}, opts)
         _SOLVERS[key] = (solver, lbg, ubg)
     return _SOLVERS[key]

@@ -62,6 +62,7 @@ class Store(Results, JobRows, Shipping, Simulations):
         self.path = Path(path)
         self._solver_settings = settings
         self._simulation_settings = simulation_settings
+        self._simulation_hashes: dict[str, str] = {}
         self.readonly = readonly
         self._local = threading.local()
         self._connections: list[sqlite3.Connection] = []

@@ -26,17 +26,22 @@ limit, a basin's com_x) does not give a column TEXT affinity, which would turn l
 
 
 class Simulations:
-    """The `simulations` table (a part of `Store`, which provides `db`, `_write`, `settings` and
-    `_simulation_settings`)."""
+    """The `simulations` table (a part of `Store`, which provides `db`, `_write`, `settings`,
+    `_simulation_settings` and its cache `_simulation_hashes`)."""
 
     db: sqlite_utils.Database
     _write: Callable
     settings: Callable[[str], tuple[dict, str]]
     _simulation_settings: Callable[[], dict]
+    _simulation_hashes: dict[str, str]
 
     def simulation_hash(self, model: str) -> str:
-        """The hash the simulation rows of `model` are filed under and served by."""
-        return stable_hash({"bsb": self.settings(model)[1], "simulation": self._simulation_settings()})
+        """The hash the simulation rows of `model` are filed under and served by (once per model, as
+        `settings` is)."""
+        if model not in self._simulation_hashes:
+            self._simulation_hashes[model] = stable_hash({"bsb": self.settings(model)[1],
+                                                          "simulation": self._simulation_settings()})
+        return self._simulation_hashes[model]
 
     def put_simulations(self, rows: Iterable[dict]) -> int:
         """Store validation rows (or a lifting task's run, `validate.lift_row`), keyed by condition, variant
