@@ -35,10 +35,12 @@ class UniformBSpline:
         """The distinct knots: the ends of the polynomial pieces."""
         return np.unique(self.knots)
 
-    def sample_times(self, per_interval: int) -> np.ndarray:
-        """`per_interval` evenly spaced samples in every knot interval, both ends included once."""
+    def sample_times(self, per_interval: int, last: int | None = None) -> np.ndarray:
+        """`per_interval` evenly spaced samples in every knot interval (`last` in the final one, if
+        given), both ends included once."""
         b = self.breakpoints
-        inner = [np.linspace(b[i], b[i + 1], per_interval + 1)[:-1] for i in range(len(b) - 1)]
+        counts = [per_interval] * (len(b) - 2) + [per_interval if last is None else last]
+        inner = [np.linspace(b[i], b[i + 1], k + 1)[:-1] for i, k in enumerate(counts)]
         return np.concatenate(inner + [[b[-1]]])
 
     def basis(self, t: np.ndarray, derivative: int = 0) -> np.ndarray:

@@ -14,10 +14,11 @@ Formulation (why, where it departs from a plain reading of the paper):
   B-splines too, their control points in [0, 1], so by the convex hull they stay in [0, 1].
 - Path constraints (hexagonal torque-velocity limits, leg joint limits of the condition's `limits`,
   foot 2's wrench, other body points above the ground, eq. 6, 7, 8, 14, and the collision
-  clearances of `models.op3_collision`) are sampled `SAMPLES` times inside every knot interval,
-  never only at knots; every result's `recheck` measures them on a grid RECHECK_REFINE times
-  finer. Bounds that are linear in the control points (head and arm
-  ranges, arm orientation in [-pi/4, pi/2], eq. 16) hold everywhere through the convex hull.
+  clearances of `models.op3_collision`) are sampled `SAMPLES` times inside every knot interval
+  (`FINAL_SAMPLES` in the last, where the final rest bends the motion most), never only at knots;
+  every result's `recheck` measures them on a grid RECHECK_REFINE times finer. Bounds that are
+  linear in the control points (head and arm ranges, arm orientation in [-pi/4, pi/2], eq. 16) hold
+  everywhere through the convex hull.
 - Final static equilibrium (eq. 15): CoM velocity and acceleration zero at T, CoM X within a foot
   length centred on the base of support.
 - Object mass, direction and initial pose are run-time inputs, so one solver is built per
@@ -39,6 +40,7 @@ from bsb_explorer.problems import op3_formulation as formulation
 from bsb_explorer.problems.bspline import UniformBSpline
 from bsb_explorer.problems.op3_settings import (
     DEGREE,
+    FINAL_SAMPLES,
     INTERVALS,
     IPOPT,
     MAX_CPU_S,
@@ -102,7 +104,7 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     instant = formulation.instant(step_length, description)
     weight_ref = (tree.mass + 1.0) * op3.GRAVITY  # fixed scale of forces, keeps rows well conditioned
 
-    times = spline.sample_times(SAMPLES)
+    times = spline.sample_times(SAMPLES, FINAL_SAMPLES)
     A = ca.SX.sym("A", na, n)  # the contact split's control points, on the joints' spline
     b0, b1, b2 = (spline.basis(times, d) for d in range(3))
     # Lifting: the coordinates and rates at every sample are variables of their own, tied to the
@@ -259,8 +261,7 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
         "recheck": {"grid_points": fine.size, **recheck},
         "success": success, "status": stats["return_status"], "iterations": int(stats["iter_count"]),
         "solve_time_s": elapsed,
-        "active": formulation.active_flags(evaluate(prob, x, condition.mass, prob.spline.sample_times(SAMPLES)),
-                                           weight),
+        "active": formulation.active_flags(evaluate(prob, x, condition.mass, prob.times), weight),
         "momentum_rates": {"Hdot": float(values["Hdot"][0, 0]),
                            "Ldot_x": float(values["force1"][0, 0] + values["force2"][0, 0])},
         "com_y": float(pose["com"][1]),

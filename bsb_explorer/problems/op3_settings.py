@@ -16,11 +16,15 @@ SAMPLES = 8
 exceeded a little: every result's `recheck` measures it on a grid ten times finer. With 4 samples
 (and the contact split a B-spline) the first 112 points of the suite (hip 0.12-0.13 m) exceeded a
 speed bound by up to 4.4 %, the hexagon by 4.2 %, the CoP bound (as a moment, the whole weight at
-the toe) by 5.8 % and a torque bound by 1.4 %. With 8, on 448 points of the suite (hip 0.1375-0.1865
-m, both step lengths), 368 stay within issue 13's 1 %; 80, nearly all at sl = 0.5 fl, exceed it, up to
-5.3 % of the hexagon, 2.7 % of the CoP bound, 1.25 % of a speed bound, 0.9 % of friction (torque
-0.3 %, collision clearance 0.06 mm), and one (sl = 0.5 fl, hip 0.183 m, 0.3 kg) puts a leg out of
-reach between samples (NaN on the fine grid). tests/test_op3_bsb.py holds 1 % on two conditions."""
+the toe) by 5.8 % and a torque bound by 1.4 %. With 8 in every interval, on the whole suite, the
+worst excesses sat in the final interval at sl = 0.5 fl (up to 5.5 % of the hexagon and 7.1 % of the
+CoP bound at t = 0.98-0.995 s), and three motions (hip 0.1795 m at 0.3 and 0.4 kg, 0.183 m at 0.3
+kg) put a leg out of reach there (NaN on the fine grid): see FINAL_SAMPLES."""
+FINAL_SAMPLES = 16
+"""Constraint samples in the final knot interval. The final rest (CoM velocity and acceleration zero
+at T, eq. 15) bends the motion hardest there: on seven of the worst sl = 0.5 fl points, 16 samples
+there keep every limit within 0.97 % on the fine grid and every leg in reach (32 gave no better:
+1.06 %), for 8 more samples than 81 (measured with the points' stored solutions as warm starts)."""
 STRAIGHT_KNEE = 0.02
 """Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
 IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
@@ -64,7 +68,7 @@ def settings() -> dict:
 
     The horizon is given as its rule, so every condition of the model shares one settings hash.
     """
-    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "mu": op3.MU,
+    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "final_samples": FINAL_SAMPLES, "mu": op3.MU,
             "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
             "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT,
             "limits": op3.LIMITS, "collision": op3_collision.settings(), "contact_split": "bspline"}
