@@ -11,20 +11,22 @@ from bsb_explorer.models import op3, op3_collision
 
 DEGREE = 3
 INTERVALS = 10
-SAMPLES = 8
-"""Constraint samples per knot interval (at k/8 of it, plus t = T). Between them the limits can be
-exceeded a little: every result's `recheck` measures it on a grid ten times finer. With 4 samples
-(and the contact split a B-spline) the first 112 points of the suite (hip 0.12-0.13 m) exceeded a
-speed bound by up to 4.4 %, the hexagon by 4.2 %, the CoP bound (as a moment, the whole weight at
-the toe) by 5.8 % and a torque bound by 1.4 %. With 8 in every interval, on the whole suite, the
-worst excesses sat in the final interval at sl = 0.5 fl (up to 5.5 % of the hexagon and 7.1 % of the
-CoP bound at t = 0.98-0.995 s), and three motions (hip 0.1795 m at 0.3 and 0.4 kg, 0.183 m at 0.3
-kg) put a leg out of reach there (NaN on the fine grid): see FINAL_SAMPLES."""
+SAMPLES = 10
+"""Constraint samples per knot interval (at k/10 of it, plus t = T). Between them the limits can be
+exceeded a little: every result's `recheck` measures it on a grid ten times finer, and issue 13 allows
+1 %. With 4 samples (and the contact split a B-spline) the first 112 points of the suite exceeded a
+speed bound by up to 4.4 %, the hexagon by 4.2 % and the CoP bound (as a moment, the whole weight at
+the toe) by 5.8 %. With 8, the whole stored suite (728 points) had 152 over 1 %: 26 at sl = 0 (up to
+1.52 % of the hexagon, 1.40 % of a speed bound, 1.24 % of the CoP bound, all at t = 0.03-0.34 s,
+where the push is absorbed), 126 at sl = 0.5 fl (up to 5.5 % of the hexagon and 7.1 % of the CoP
+bound, nearly all in the final interval, where three motions also put a leg out of reach: NaN on the
+fine grid). With 10 (and FINAL_SAMPLES), seven of the worst of those points, re-solved from their
+stored solutions and cold, stay within 0.62 %; 12 gave 0.75 % at worst (other local optima) for a
+third more time per iteration."""
 FINAL_SAMPLES = 16
-"""Constraint samples in the final knot interval. The final rest (CoM velocity and acceleration zero
-at T, eq. 15) bends the motion hardest there: on seven of the worst sl = 0.5 fl points, 16 samples
-there keep every limit within 0.97 % on the fine grid and every leg in reach (32 gave no better:
-1.06 %), for 8 more samples than 81 (measured with the points' stored solutions as warm starts)."""
+"""Constraint samples in the final knot interval: the final rest (CoM velocity and acceleration zero
+at T, eq. 15) bends the motion hardest there. With 8 there and 8 elsewhere, 16 kept seven of the worst
+sl = 0.5 fl points within 0.97 % and every leg in reach; 32 gave no better (1.06 %)."""
 STRAIGHT_KNEE = 0.02
 """Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
 IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
