@@ -22,7 +22,7 @@ from .analysis.curve import bisect, first_true_bracket, golden_max, spurious_dip
 from .analysis.transition import analytic_transition_mass, static_holding_mass
 from .conditions import ReducedCondition, stamp
 from .family import MASS_STEP
-from .problems.reduced_bsb import RawSolution, ReducedBSB, reduced_problem
+from .problems.reduced_bsb import RawSolution, ReducedBSB, SqpChain, reduced_problem
 from .problems.reduced_settings import CHORD_TOL, MAX_FEASIBLE_SQP, Discretisation
 
 Progress = Callable[[int, int], None]
@@ -42,9 +42,10 @@ class _Curve:
         self.sign = 1.0 if direction == "forward" else -1.0
         self.best: dict[float, RawSolution] = {}
         self.solve_times: list[float] = []
+        self.chain = SqpChain(problem)  # this curve's own: nothing passes between sweeps
 
     def solve(self, mass: float, warm: RawSolution | None = None, sqp: bool = True) -> RawSolution:
-        sol = self.problem.solve(self.torque_ub, self.bos, mass, self.direction, warm, sqp=sqp)
+        sol = self.problem.solve(self.torque_ub, self.bos, mass, self.direction, warm, sqp=sqp, chain=self.chain)
         self.solve_times.append(sol.solve_time_s)
         self._keep(mass, sol)
         return sol
@@ -214,7 +215,7 @@ def table1(
     report = progress or (lambda done, total: None)
     # Longest first: a condition's cost grows with its mass range, which scales with the torque limit, and
     # starting the two 2 tau_ref sweeps first halves the wall time on two processes (measured). Since every
-    # solve starts a fresh SQP solver (issue 18), the order changes no result.
+    # sweep starts an SQP chain of its own (issue 18), the order changes no result.
     order = sorted(range(len(tasks)), key=lambda i: -TABLE1[i][0])
     finished = []
 

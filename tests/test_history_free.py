@@ -16,6 +16,7 @@ import pytest
 from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.problems import lifting
 from bsb_explorer.problems.op3_bsb import solve_op3
+from bsb_explorer.problems.reduced_bsb import SqpChain
 from bsb_explorer.sweeps import sweep_reduced
 
 STEP = 0.1  # kg: a coarser grid than the shipped 0.05 keeps the test short and shows the same effect
@@ -62,6 +63,25 @@ def test_one_reduced_point_is_bitwise_the_same_between_other_solves(reduced):
     for a, b in ((before, after), (from_neighbour, again_from_neighbour)):
         assert (a.solver, a.iterations, a.status, a.attempts) == (b.solver, b.iterations, b.status, b.attempts)
         assert np.array_equal(a.x, b.x)
+
+
+def test_a_sweeps_sqp_chain_is_renewed_after_a_failed_attempt(reduced):
+    """A sweep keeps one SQP solver along its chain (its QPs hot-start from the neighbour's), but an SQP
+    attempt that fails may leave it broken: the next solve then starts from a new solver, exactly as a
+    solve of its own would."""
+    mech = reduced.mech
+    chain = SqpChain(reduced)
+    warm = reduced.solve(mech.tau_ref, mech.bos_ref, 0.55, chain=chain)
+    kept = chain.solver()
+    reduced.solve(mech.tau_ref, mech.bos_ref, 0.6, warm=warm, chain=chain)
+    assert chain.solver() is kept
+    infeasible = reduced.solve(mech.tau_ref, mech.bos_ref, 3.0, warm=warm, chain=chain)  # infeasible at (1, 1)
+    assert not infeasible.success and infeasible.attempts[0] != "Solve_Succeeded"
+    after = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6, warm=warm, chain=chain)
+    assert chain.solver() is not kept
+    alone = reduced.solve(mech.tau_ref, mech.bos_ref, 0.6, warm=warm)
+    assert (after.solver, after.iterations, after.attempts) == (alone.solver, alone.iterations, alone.attempts)
+    assert np.array_equal(after.x, alone.x)
 
 
 def test_op3_points_cold_and_warm_do_not_depend_on_earlier_solves():

@@ -5,8 +5,9 @@ the torques follow from inverse dynamics: there are no dynamics defects to satis
 bounded on the derivative's control points (convex hull: holds for all t); torque, CoP, normal force
 and friction are sampled several times inside every knot interval. The NLP and its derivatives are
 built once per discretisation; mass, BoS, torque limit, pose and direction change only parameters and
-bounds. Every solve starts a new SQP solver over those derivatives, so that no QP state passes from one
-NLP to the next (see `reduced_settings.FRESH_SQP`).
+bounds. A solve starts a new SQP solver over those derivatives, or a sweep carries one along its own
+chain of solves (`SqpChain`), so that no QP state passes between sweeps or points that are not one
+chain (see `reduced_settings.SQP_CHAIN`).
 """
 
 from __future__ import annotations
@@ -73,6 +74,26 @@ class RawSolution:
     solve_time_s: float
     params: dict = field(default_factory=dict)
     attempts: tuple[str, ...] = ()  # every attempt's return status, in order (SQP, IPOPT warm, IPOPT cold)
+
+
+class SqpChain:
+    """The SQP solver of one chain of neighbouring solves (a sweep): each NLP's first QP hot-starts from
+    the last QP of the one before. Replaced by a new solver after an SQP attempt that did not converge,
+    whose QP state may be broken (`reduced_settings.SQP_CHAIN`)."""
+
+    def __init__(self, problem: ReducedBSB) -> None:
+        self._problem = problem
+        self._solver: ca.Function | None = None
+
+    def solver(self) -> ca.Function:
+        """The chain's solver (a new one at the start and after a failure); call under quiet_stdout."""
+        if self._solver is None:
+            self._solver = self._problem._fresh_sqp()
+        return self._solver
+
+    def failed(self) -> None:
+        """The last SQP attempt did not converge: the next solve starts a new solver."""
+        self._solver = None
 
 
 class ReducedBSB:
@@ -144,7 +165,7 @@ class ReducedBSB:
         self._ng = g.numel()
 
     def _fresh_sqp(self) -> ca.Function:
-        """An SQP solver whose QP solver has solved nothing yet (see FRESH_SQP); call under quiet_stdout."""
+        """An SQP solver whose QP solver has solved nothing yet (see SQP_CHAIN); call under quiet_stdout."""
         options = SQP_OPTIONS | FRESH_SQP | self._sqp_derivatives
         return ca.nlpsol("bsb_reduced_sqp", "sqpmethod", self._sqp_oracle, options)
 
@@ -184,6 +205,7 @@ class ReducedBSB:
         warm: RawSolution | None = None,
         initial_velocity: np.ndarray | None = None,
         sqp: bool = True,
+        chain: SqpChain | None = None,
     ) -> RawSolution:
         """One NLP: cold from the static guess, or warm from a neighbouring solution and multipliers.
 
@@ -192,7 +214,8 @@ class ReducedBSB:
         qdot(0) of a clamped spline depends on the first two control points only, so it is a bound.
         `sqp=False` leaves the SQP attempt out: IPOPT from the neighbour's point, then cold. The two
         methods can converge to different local optima from the same start, so this is the second
-        opinion a curve asks for where a value looks too low.
+        opinion a curve asks for where a value looks too low. `chain` gives the SQP attempt the solver of a
+        sweep's chain instead of a new one.
         """
         q0 = initial_pose(self.mech, m_object)
         lbx, ubx, lbg, ubg = self.bounds(torque_ub, q0)
@@ -214,7 +237,7 @@ class ReducedBSB:
         attempts = []
         if sqp:
             with quiet_stdout():
-                attempts.append((self._fresh_sqp(), x0, multipliers))
+                attempts.append((self._fresh_sqp() if chain is None else chain.solver(), x0, multipliers))
         if warm is not None:
             attempts.append((self._ipopt, x0, {}))
         attempts.append((self._ipopt, self.static_guess(q0), {}))
@@ -227,6 +250,8 @@ class ReducedBSB:
             statuses.append(str(stats["return_status"]))
             if stats["success"]:
                 break
+            if chain is not None and solver is not self._ipopt:
+                chain.failed()
         elapsed = time.perf_counter() - start
         return RawSolution(
             x=np.asarray(out["x"]).ravel(),

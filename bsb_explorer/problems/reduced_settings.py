@@ -23,11 +23,17 @@ SQP_OPTIONS = {
 # CasADi's qpOASES interface hot-starts every QP from the one its solver instance solved last, across
 # NLP solves too, and never re-initialises: a solver kept for the life of a process carried the working
 # set (and, after a failed QP, a broken state) from one NLP into the next, and the SQP converged less
-# often with every sweep (issue 18). So each NLP gets an SQP solver of its own, built from derivative
-# functions made once; without the `nlp_grad` function (only needed for parameter multipliers, which
-# nothing reads) the build costs about 0.2 ms, and the new QP solver's first, cold QP about 1.8 ms
-# more than a hot-started one (measured).
+# often with every sweep (issue 18). So an SQP solver lives for one chain of neighbouring solves (a
+# sweep, `SQP_CHAIN`) or one solve, built from derivative functions made once; without the `nlp_grad`
+# function (only needed for parameter multipliers, which nothing reads) the build costs about 0.2 ms.
 FRESH_SQP = {"no_nlp_grad": True, "calc_lam_p": False}
+SQP_CHAIN = "one solver per sweep, replaced after an SQP attempt that did not converge"
+"""How long an SQP solver lives (`reduced_bsb.SqpChain`): a new solver's first QP starts cold, about
+1.8 ms more than one hot-started from the neighbour's last QP, and a sweep's hundred solves paid it
+every time (a fifth of the widest curve, (1.5, 1): 0.93-0.98 s with a solver per solve, 0.72-0.76 s
+with one per sweep, the same summaries over six conditions, measured). A failed SQP attempt can leave
+the QP solver broken, so the chain then starts a new one. Part of the key: the hot start changes SQP
+paths. A sweep's path still depends only on its own inputs: each sweep starts its own chain."""
 # IPOPT runs where SQP did not converge, often near the largest feasible mass: expecting infeasibility
 # there makes it detect it in about a third of the iterations, with the same verdicts (measured).
 IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive",
@@ -60,7 +66,7 @@ def settings(mech: ReducedMechanism = ReducedMechanism(), disc: Discretisation =
         "model": "reduced",
         "mechanism": mech.as_dict(),
         "discretisation": asdict(disc),
-        "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter, "sqp_per_solve": FRESH_SQP},
+        "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter, "sqp_options": FRESH_SQP, "sqp_chain": SQP_CHAIN},
         "formulation": 1,
         "sweep": {"second_opinion_below_chord": CHORD_TOL, "max_feasible_sqp": MAX_FEASIBLE_SQP},
     }
