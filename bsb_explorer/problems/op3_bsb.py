@@ -15,7 +15,8 @@ Formulation (why, where it departs from a plain reading of the paper):
 - Path constraints (hexagonal torque-velocity limits, leg joint limits of the condition's `limits`,
   foot 2's wrench, other body points above the ground, eq. 6, 7, 8, 14, and the collision
   clearances of `models.op3_collision`) are sampled `SAMPLES` times inside every knot interval
-  (`FINAL_SAMPLES` in the last, where the final rest bends the motion most), never only at knots;
+  (`FINAL_SAMPLES` in the last, where the final rest bends the motion most; the collision
+  clearances at every `COLLISION_EVERY`-th of them), never only at knots;
   every result's `recheck` measures them on a grid RECHECK_REFINE times finer. Bounds that are
   linear in the control points (head and arm ranges, arm orientation in [-pi/4, pi/2], eq. 16) hold
   everywhere through the convex hull.
@@ -39,6 +40,7 @@ from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import op3_formulation as formulation
 from bsb_explorer.problems.bspline import UniformBSpline
 from bsb_explorer.problems.op3_settings import (
+    COLLISION_EVERY,
     DEGREE,
     FINAL_SAMPLES,
     INTERVALS,
@@ -117,7 +119,8 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     outs = dict(zip(instant.name_out(), outs))
     rows, lo, hi = [ca.vec(U - lifted)], [0.0] * U.numel(), [0.0] * U.numel()
     for k in range(len(times)):
-        rk, lk, hk = formulation.path_rows({key: val[:, k] for key, val in outs.items()}, weight_ref, limits)
+        at = {key: val[:, k] for key, val in outs.items()}
+        rk, lk, hk = formulation.path_rows(at, weight_ref, limits, collision=k % COLLISION_EVERY == 0 or k == len(times) - 1)
         rows += rk
         lo += lk
         hi += hk

@@ -95,9 +95,10 @@ def collision_clearances(tree, motion) -> list:
     return op3_collision.clearances(place, ca.fmin, ca.fmax, ca.sqrt)
 
 
-def path_rows(out: dict, weight: float, limits: str = "default"):
+def path_rows(out: dict, weight: float, limits: str = "default", collision: bool = True):
     """Sampled path constraints g with bounds: (rows, lower, upper) as lists. `limits` names the leg
-    joints' ranges (`models.op3.LIMITS`); the collision clearances (`out["collision"]`) stay >= 0."""
+    joints' ranges (`models.op3.LIMITS`); the collision clearances (`out["collision"]`) stay >= 0,
+    unless `collision` is False (a sample where only the other limits are imposed)."""
     rows, lo, hi = [], [], []
 
     def add(expr, lower, upper):
@@ -124,7 +125,8 @@ def path_rows(out: dict, weight: float, limits: str = "default"):
     add(ca.vertcat(fn2, ft2 + op3.MU * fn2, op3.MU * fn2 - ft2, m2 - op3.SOLE_HEEL * fn2, op3.SOLE_TOE * fn2 - m2),
         0.0, ca.inf)
     add(out["clearance"], 0.0, ca.inf)
-    add(out["collision"] / COLLISION_SCALE, 0.0, ca.inf)
+    if collision:
+        add(out["collision"] / COLLISION_SCALE, 0.0, ca.inf)
     return rows, lo, hi
 
 

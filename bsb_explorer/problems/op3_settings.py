@@ -27,6 +27,12 @@ FINAL_SAMPLES = 16
 """Constraint samples in the final knot interval: the final rest (CoM velocity and acceleration zero
 at T, eq. 15) bends the motion hardest there. With 8 there and 8 elsewhere, 16 kept seven of the worst
 sl = 0.5 fl points within 0.97 % and every leg in reach; 32 gave no better (1.06 %)."""
+COLLISION_EVERY = 2
+"""The collision clearances are imposed at every COLLISION_EVERY-th constraint sample (and at T): they
+are 39 of a sample's 80 rows and a third of its Hessian, but change slowly. On nine points (the seven
+above and three 0.12 m squats), every second sample gave the same velocities to 1e-5 m/s, 56 against
+70 ms per IPOPT iteration, and a worst clearance between samples of 0.08 % of COLLISION_SCALE (0.04 mm)
+against 0.03 %."""
 STRAIGHT_KNEE = 0.02
 """Smallest knee bend (rad): the closed-form leg IK is singular at a straight knee."""
 IPOPT = {"sb": "yes", "tol": 1e-6, "constr_viol_tol": 1e-7, "acceptable_tol": 1e-4, "acceptable_iter": 5,
@@ -70,7 +76,7 @@ def settings() -> dict:
 
     The horizon is given as its rule, so every condition of the model shares one settings hash.
     """
-    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "final_samples": FINAL_SAMPLES, "mu": op3.MU,
+    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "final_samples": FINAL_SAMPLES, "collision_every": COLLISION_EVERY, "mu": op3.MU,
             "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
             "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT,
             "limits": op3.LIMITS, "collision": op3_collision.settings(), "contact_split": "bspline"}
