@@ -51,6 +51,9 @@ PUSH_SCALE = 0.3
 CAMERA_FOV = float(np.radians(40.0))
 FRAME_ASPECT = 1.2
 FRAME_MARGIN = 1.3  # room around the robot and its support, as a factor of their extent
+PUSHED_FRAMED_S = 1.0
+"""Seconds after the push that the camera frames (a BSB's horizon is 0.8-1 s): a run that falls
+travels on for seconds, and framed whole it left the robot small at the start (docs/push.png)."""
 # viser's notice that WebGL runs on the CPU covered a third of the embedded scene on machines without
 # a GPU (a projector's laptop, a headless browser); it is removed once a client connects.
 SOFTWARE_WEBGL_NOTICE = "webgl-software-rendering"
@@ -118,9 +121,11 @@ class Animation:
     paths: tuple[tuple[str, np.ndarray, RGB], ...] = ()  # (name, (k, 3) points, colour): drawn whole, still
 
     def camera(self) -> tuple[np.ndarray, np.ndarray]:
-        """A side view (position, look-at) framing the robot and its support over the whole motion:
-        far enough that their height fills the CAMERA_FOV and their length a FRAME_ASPECT frame."""
-        parts = [b.position for b in self.bodies] + [self.bos] + ([self.push] if self.push is not None else [])
+        """A side view (position, look-at) framing the robot and its support over the whole motion (a
+        pushed one over its first PUSHED_FRAMED_S): far enough that their height fills the CAMERA_FOV
+        and their length a FRAME_ASPECT frame."""
+        framed = slice(None) if self.push is None else self.t <= self.t[0] + PUSHED_FRAMED_S
+        parts = [b.position[framed] for b in self.bodies] + [self.bos] + ([self.push] if self.push is not None else [])
         points = np.concatenate(parts)
         lo, hi = points.min(axis=0), points.max(axis=0)
         centre = (lo + hi) / 2

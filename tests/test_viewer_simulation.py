@@ -1,6 +1,7 @@
 """The 3D view of a simulated run: the simulated motion with its plan as a ghost and the push's arrow,
 and the route that shows a stored run."""
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -55,6 +56,20 @@ def test_the_plan_is_a_ghost_on_the_same_clock_and_the_push_an_arrow(result, fal
     assert np.allclose(anim.push[0], anim.body("com").position[0])
     assert np.linalg.norm(anim.push[1] - anim.push[0]) == pytest.approx(viewer.PUSH_SCALE * fall["initial_velocity"])
     assert "1.3 x BSB" in anim.title and fall["outcome"] in anim.title
+
+
+def test_a_fall_is_framed_on_its_first_second(result, fall):
+    """The camera frames the robot over the first PUSHED_FRAMED_S after the push, not the whole fall
+    (which travels off and would leave the robot small at the start)."""
+    anim = viewer.animation_from_simulation(result, fall)
+    assert anim.t[-1] > 2 * viewer.PUSHED_FRAMED_S
+    first = anim.t <= anim.t[0] + viewer.PUSHED_FRAMED_S
+    cut = dataclasses.replace(anim, t=anim.t[first], bodies=tuple(dataclasses.replace(b, position=b.position[first])
+                                                 for b in anim.bodies))
+    whole = dataclasses.replace(anim, push=None)  # no push: the whole motion is framed
+    position, look_at = anim.camera()
+    assert np.allclose(position, cut.camera()[0]) and np.allclose(look_at, cut.camera()[1])
+    assert np.linalg.norm(position - look_at) < np.linalg.norm(np.subtract(*whole.camera()))
 
 
 def test_the_simulated_com_path_is_drawn_beside_the_planned_one(result, fall):
