@@ -120,7 +120,8 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     rows, lo, hi = [ca.vec(U - lifted)], [0.0] * U.numel(), [0.0] * U.numel()
     for k in range(len(times)):
         at = {key: val[:, k] for key, val in outs.items()}
-        rk, lk, hk = formulation.path_rows(at, weight_ref, limits, collision=k % COLLISION_EVERY == 0 or k == len(times) - 1)
+        collision = k % COLLISION_EVERY == 0 or k == len(times) - 1
+        rk, lk, hk = formulation.path_rows(at, weight_ref, limits, collision)
         rows += rk
         lo += lk
         hi += hk

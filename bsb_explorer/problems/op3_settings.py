@@ -76,7 +76,8 @@ def settings() -> dict:
 
     The horizon is given as its rule, so every condition of the model shares one settings hash.
     """
-    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES, "final_samples": FINAL_SAMPLES, "collision_every": COLLISION_EVERY, "mu": op3.MU,
+    return {"model": "op3", "degree": DEGREE, "intervals": INTERVALS, "samples": SAMPLES,
+            "final_samples": FINAL_SAMPLES, "collision_every": COLLISION_EVERY, "mu": op3.MU,
             "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
             "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT,
             "limits": op3.LIMITS, "collision": op3_collision.settings(), "contact_split": "bspline"}

@@ -66,7 +66,8 @@ def settings(mech: ReducedMechanism = ReducedMechanism(), disc: Discretisation =
         "model": "reduced",
         "mechanism": mech.as_dict(),
         "discretisation": asdict(disc),
-        "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter, "sqp_options": FRESH_SQP, "sqp_chain": SQP_CHAIN},
+        "solver": {"sqp": SQP_OPTIONS, "ipopt": IPOPT_OPTIONS, "max_iter": max_iter, "sqp_options": FRESH_SQP,
+                   "sqp_chain": SQP_CHAIN},
         "formulation": 1,
         "sweep": {"second_opinion_below_chord": CHORD_TOL, "max_feasible_sqp": MAX_FEASIBLE_SQP},
     }
