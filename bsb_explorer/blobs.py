@@ -80,6 +80,17 @@ def digits(model: str) -> int:
     return DIGITS.get(model, DEFAULT_DIGITS)
 
 
+EXACT = ("warm_start",)
+"""Top-level keys of a result kept at full precision: an OP3 result's decision vector (about 100
+numbers) is its motion, and rounded to 4 digits the motion it gave left its limits at the end of the
+horizon (11.6 % of the hexagon, measured) and put legs out of reach near a straight knee."""
+
+
+def stored_form(extra: dict, model: str) -> dict:
+    """A result's blob fields as stored: rounded to `model`'s digits, except the EXACT keys."""
+    return {k: v if k in EXACT else significant(v, digits(model)) for k, v in extra.items()}
+
+
 def significant(obj: Any, digits: int) -> Any:
     """`obj` with every float array rounded to `digits` significant digits (as numpy arrays)."""
     if isinstance(obj, dict):

@@ -437,10 +437,11 @@ class JobQueue:
     def submit_simulation(self, condition: Any, velocity_scale: float | None, variant: str,
                           **options: Any) -> tuple[dict, bool]:
         """Queue one MuJoCo run (`simulation.cases.simulation_task`) with what it reads from the store:
-        the lifting trajectory it tracks, or the OP3 BSB its solve starts from."""
+        the lifting trajectory it tracks, or the OP3 BSB it pushes against."""
         stored = None if condition.model == "reduced" else self.store.get_result(condition)
-        if stored is not None and condition.model == "op3":  # the decision vector is all a warm start reads
-            stored = {"warm_start": {"x": stored["warm_start"]["x"]}} if "warm_start" in stored else None
+        if stored is not None and condition.model == "op3":  # all the push reads of its BSB
+            stored = {"success": stored["success"], "warm_start": {"x": stored["warm_start"]["x"]}} \
+                if "warm_start" in stored else None
         payload = {"model": condition.model, "condition": condition.key(), "velocity_scale": velocity_scale,
                    "variant": variant, "stored": stored}
         key = self.store.simulation_run_key(condition, velocity_scale, variant)

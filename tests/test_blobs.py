@@ -61,3 +61,20 @@ def test_shipping_trains_a_dictionary_that_the_user_copy_inherits(tmp_path, many
     assert blobs.dictionary_id(blob) == readonly.db.execute("SELECT id FROM dictionaries").fetchone()[0]
     stored = user.get_result(ReducedCondition(mass=0.01))
     assert stored["trajectory"]["t"] == pytest.approx(new["trajectory"]["t"], abs=1e-3)
+
+
+def test_a_decision_vector_is_stored_exact_and_the_motion_rounded(tmp_path, many_solved):
+    """`warm_start` (an OP3 result's decision vector: its motion) keeps every digit through a store
+    and its shipping, while the trajectory is rounded to the model's digits."""
+    x = [random.Random(7).uniform(-2.0, 2.0) for _ in range(104)]
+    result = {**many_solved[0], "warm_start": {"x": x}}
+    store = Store(tmp_path / "exact.sqlite")
+    store.put_results([result])
+    condition = ReducedCondition(**result["condition"])
+    assert store.get_result(condition)["warm_start"]["x"] == x
+    store.finalize()
+    stored = store.get_result(condition)
+    assert stored["warm_start"]["x"] == x
+    q = [v for row in result["trajectory"]["q"] for v in row]
+    rounded = [v for row in stored["trajectory"]["q"] for v in row]
+    assert rounded == pytest.approx(q, rel=10.0 ** (1 - blobs.digits("reduced"))) and rounded != q

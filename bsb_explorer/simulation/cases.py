@@ -49,7 +49,7 @@ def simulate_lift(condition: LiftingCondition, result: dict, variant: Variant = 
 def simulation_task(payload: dict, progress=None) -> dict:
     """A queued simulation (job kind "simulation"): payload {"condition", "velocity_scale", "variant",
     "stored"}, `stored` being what the queue read from the store for it (a worker has none): the
-    lifting trajectory to track, or the OP3 BSB to start the condition's own solve from."""
+    lifting trajectory to track, or the OP3 BSB to push against (`reference.op3_boundary`)."""
     from bsb_explorer import registry
 
     condition = registry.parse_condition(payload["condition"]["model"], payload["condition"])
@@ -59,8 +59,5 @@ def simulation_task(payload: dict, progress=None) -> dict:
             raise ValueError("no stored lifting result for this condition: solve it first")
         return simulate_lift(condition, stored, variant)
     if condition.model == "op3":
-        from bsb_explorer.problems.op3_bsb import solve_op3
-
-        bsb = solve_op3(condition, warm=stored)
-        return simulate_op3(condition, k, variant, bsb=bsb)
+        return simulate_op3(condition, k, variant, bsb=reference.op3_boundary(condition, stored))
     return simulate_reduced(condition, k, variant)

@@ -141,6 +141,16 @@ def reduced_push(condition: ReducedCondition, k: float, bsb=None) -> Push:
 # --- OP3 ------------------------------------------------------------------------------------------
 
 
+def op3_boundary(condition: Op3Condition, stored: dict | None = None) -> dict:
+    """The BSB a push of `condition` is measured against (`settings.OP3_BSB`): `stored` itself when
+    it is a solved result (its decision vector is stored exact), else solved here, started from it."""
+    from bsb_explorer.problems import op3_bsb
+
+    if stored is not None and stored.get("success") and "warm_start" in stored:
+        return stored
+    return op3_bsb.solve_op3(condition, warm=stored)
+
+
 def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push:
     """The push of k times the BSB for an OP3 condition (`bsb`: its solved result, else solved here)."""
     from bsb_explorer.models import op3, op3_pose

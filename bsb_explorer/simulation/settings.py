@@ -26,6 +26,11 @@ OUTPUT_RATE = 100.0
 """Hz of the signals in a result (the classification uses every servo tick)."""
 
 # --- the plan tracked (`reference`), and the OP3's widest-margin plan below the BSB (`op3_margin`)
+OP3_BSB = "the stored solution"
+"""The OP3 BSB a push is measured against: the stored solution itself, whose decision vector the
+store keeps exact (`blobs.EXACT`); a condition with none is solved. The simulation used to re-solve
+it from the stored (rounded) one, and two conditions of the suite ended with no row: the re-solve
+reached the CPU cap (sl = 0.5 fl, hip 0.19 m, 0 kg) or failed (basin CoM X 0.043 m forward)."""
 MARGIN_BISECTIONS = 7
 """Bisection steps on the limit scale of a plan from the start (resolution 1/128 of [0, 1])."""
 FREE_SPLIT = (0.5, 0.5, 0.5)
@@ -80,7 +85,7 @@ def settings() -> dict:
         "outcome": {"tip_height": outcome.TIP_HEIGHT, "slip_distance": outcome.SLIP_DISTANCE,
                     "fall_height": outcome.FALL_HEIGHT, "rest": [outcome.REST_COM_SPEED, outcome.REST_JOINT_SPEED,
                                                                  outcome.REST_WINDOW]},
-        "reference": {"margin_bisections": MARGIN_BISECTIONS, "free_split": FREE_SPLIT,
+        "reference": {"op3_bsb": OP3_BSB, "margin_bisections": MARGIN_BISECTIONS, "free_split": FREE_SPLIT,
                       "op3_margin": {"ipopt": MARGIN_IPOPT, "feasible": FEASIBLE}},
         "validate": {"k_grid": K_GRID, "bisections": BISECTIONS, "k_ceiling": K_CEILING},
     }

@@ -73,7 +73,7 @@ def _missing(store, keys: list[dict]) -> list[dict]:
 
 def simulate_condition(job: tuple[dict, dict | None]) -> list[dict]:
     """Both variants' rows of one condition (a worker's job): `job` is (condition key, its stored
-    result or None), the stored result being the lifting trajectory, or the OP3 BSB to start from."""
+    result or None), the stored result being the lifting trajectory, or the OP3 BSB pushed against."""
     from bsb_explorer import registry
     from bsb_explorer.simulation import cases, validate
 
@@ -86,7 +86,7 @@ def simulate_condition(job: tuple[dict, dict | None]) -> list[dict]:
             return [validate.lift_row(cases.simulate_lift(condition, stored, v)) for v in VARIANTS]
         except ValueError as err:  # an infeasible task: nothing to track
             return [{"condition": condition.key(), "variant": v, "error": str(err)} for v in VARIANTS]
-    return validate.condition_rows(condition, VARIANTS, warm=stored)
+    return validate.condition_rows(condition, VARIANTS, stored=stored)
 
 
 def build(store, families: tuple[str, ...] = FAMILIES, workers: int = 1,
@@ -132,7 +132,7 @@ def _timed(job) -> tuple[list[dict], float, float]:
 
 
 def _stored(store, key: dict) -> dict | None:
-    """What a job starts from: the stored lifting trajectory, or the stored OP3 BSB (a warm start)."""
+    """What a job starts from: the stored lifting trajectory, or the stored OP3 BSB."""
     from bsb_explorer import registry
 
     if key["model"] == "reduced":

@@ -56,10 +56,10 @@ def confusion(rows: Iterable[dict]) -> dict:
     return {**table, "pushes": total, "agreement": agree / total if total else None}
 
 
-def condition_rows(condition, variants: Iterable[str] = ("ideal",), warm: dict | None = None) -> list[dict]:
-    """One row per variant for a reduced or OP3 condition: its BSB solved once (the OP3's warm
-    started from `warm`, e.g. its stored result), each push's plan built once and simulated in every
-    variant (the plan does not depend on the variant)."""
+def condition_rows(condition, variants: Iterable[str] = ("ideal",), stored: dict | None = None) -> list[dict]:
+    """One row per variant for a reduced or OP3 condition: its BSB solved once (the OP3's is `stored`,
+    its stored result, where it has one: `reference.op3_boundary`), each push's plan built once and
+    simulated in every variant (the plan does not depend on the variant)."""
     from bsb_explorer.simulation import cases, reference, run
 
     variants = tuple(variants)
@@ -73,9 +73,7 @@ def condition_rows(condition, variants: Iterable[str] = ("ideal",), warm: dict |
         failed = None if bsb.success else bsb.status
         make_push = lambda k: reference.reduced_push(condition, k, bsb)  # noqa: E731
     else:
-        from bsb_explorer.problems.op3_bsb import solve_op3
-
-        bsb = solve_op3(condition, warm=warm)
+        bsb = reference.op3_boundary(condition, stored)
         failed = None if bsb["success"] else bsb["status"]
         make_push = lambda k: reference.op3_push(condition, k, bsb)  # noqa: E731
     if failed is not None:

@@ -150,7 +150,7 @@ class Results:
             **{k: None if result.get(k) is None else cast(result[k]) for k, cast in OUTCOME.items()},
             **{k: dumps(result.get(k)).decode() for k in OUTCOME_JSON},
             "com_x0": com[0][0], "com_y0": com[0][1],
-            "blob": blobs.encode(dumps(blobs.significant(extra, blobs.digits(condition.model))),
+            "blob": blobs.encode(dumps(blobs.stored_form(extra, condition.model)),
                                  self._encoding_dictionary(condition.model)),
             "created": time.time(),
         }

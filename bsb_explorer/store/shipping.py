@@ -107,7 +107,7 @@ class Shipping:
         rows = self.db.execute("SELECT key, model, blob FROM results WHERE blob IS NOT NULL").fetchall()
         payloads: dict[str, list[tuple[str, bytes]]] = {}
         for key, model, blob in rows:
-            value = blobs.significant(orjson.loads(blobs.decode(blob, self._dictionary)), blobs.digits(model))
+            value = blobs.stored_form(orjson.loads(blobs.decode(blob, self._dictionary)), model)
             payloads.setdefault(model, []).append((key, dumps(value)))
         self._encoders.clear()
         with self._write() as db:
