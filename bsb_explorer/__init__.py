@@ -8,7 +8,14 @@ solver.
 from __future__ import annotations
 
 import importlib
+import os
 from typing import Any
+
+# IPOPT's MUMPS calls the OpenBLAS bundled with CasADi, whose threads (one per core) spin while they
+# wait; on 2 cores, with a sweep's worker on each, they took more time than the solves. Measured on
+# the OP3 widest-margin NLP (60 iterations, unpinned): 8-13 s with 7-9 s of it system time, 4.2-4.7 s
+# with one thread. Set before CasADi loads its IPOPT plugin; a value the user set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 _PUBLIC = {
     "LiftingCondition": "conditions", "Op3Condition": "conditions", "ReducedCondition": "conditions",

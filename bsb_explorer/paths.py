@@ -47,6 +47,15 @@ def data_dir() -> Path:
     return Path(xdg) / "bsb-explorer"
 
 
+def cache_dir() -> Path:
+    """Where rebuildable machine-specific files go (compiled derivatives, `native`): $BSB_EXPLORER_CACHE,
+    else $XDG_CACHE_HOME/bsb-explorer, else ~/.cache/bsb-explorer."""
+    if env := os.environ.get("BSB_EXPLORER_CACHE"):
+        return Path(env).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(xdg) / "bsb-explorer"
+
+
 def user_db() -> Path:
     """The user's working database, a copy of the shipped one plus whatever the user solved."""
     return data_dir() / DB_NAME

@@ -95,7 +95,10 @@ def test_op3_plan_below_the_bsb_ends_at_rest_inside_its_limits(op3_bsb):
     names = list(op3.JOINT_NAMES)
     rates = 0.8 * start["qd"][0][[names.index(g[0]) for g in op3_pose.FREE_COORDINATES]]
     z0 = np.asarray(op3_bsb["warm_start"]["x"][:: prob.spline.n_ctrl][: prob.nz])
-    feasible = nlp.solve_op3(OP3, warm=op3_bsb, initial_rates=rates)
+    scaled = nlp.scaled(prob, op3_bsb["warm_start"]["x"], 0.8)  # the start `reference.op3_push` takes
+    assert np.allclose(nlp.evaluate(prob, scaled, OP3.mass, np.zeros(1))["qd"][0], 0.8 * start["qd"][0], atol=1e-9)
+    feasible = nlp.solve_op3(OP3, warm={"warm_start": {"x": scaled.tolist()}}, initial_rates=rates)
+    assert feasible["success"] and feasible["iterations"] < 50, feasible["status"]
     x, margin = op3_margin.widest_margin_x(prob, z0, rates, np.asarray(feasible["warm_start"]["x"]), OP3.mass)
     plan = nlp.evaluate(prob, x, OP3.mass, np.linspace(0.0, prob.spline.duration, 41))
     assert margin > 0.05

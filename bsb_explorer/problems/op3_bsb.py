@@ -38,6 +38,7 @@ import numpy as np
 from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import op3_formulation as formulation
+from bsb_explorer.problems import sample_derivatives
 from bsb_explorer.problems.bspline import UniformBSpline
 from bsb_explorer.problems.op3_settings import (
     COLLISION_EVERY,
@@ -66,6 +67,8 @@ class _Problem:
     solver: ca.Function
     nlp: dict  # kept for the warm-start solver, built when a continuation first needs it
     opts: dict
+    derivatives: dict  # nlpsol's jac_g and hess_lag (`problems.sample_derivatives`)
+    sampling: dict  # what `sample_derivatives.derivatives` was given: w, rows_at, kinds, rows
     spline: UniformBSpline
     times: np.ndarray  # constraint samples
     instant: ca.Function
@@ -86,7 +89,7 @@ class _Problem:
         """The same NLP with IPOPT started from given multipliers (built once, on first use: a
         single solve never needs it, and it costs as much to build as the cold one)."""
         if self._warm is None:
-            options = {**self.opts, "ipopt": {**self.opts["ipopt"], **WARM_IPOPT}}
+            options = {**self.opts, **self.derivatives, "ipopt": {**self.opts["ipopt"], **WARM_IPOPT}}
             self._warm = ca.nlpsol("op3_bsb_warm", "ipopt", self.nlp, options)
         return self._warm
 
@@ -115,20 +118,27 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     x = ca.vertcat(ca.vec(P), ca.vec(A))
     lifted = ca.vertcat((b0 @ P).T, (b1 @ P).T, (b2 @ P).T)
     U = ca.SX.sym("U", *lifted.shape)
-    outs = instant.map(len(times))(U[:nz, :], U[nz:2 * nz, :], U[2 * nz:, :], ca.mtimes(A, ca.DM(b0.T)), m)
-    outs = dict(zip(instant.name_out(), outs))
+    w = ca.vertcat(U, ca.mtimes(A, ca.DM(b0.T)))  # each sample's lifted vector (z, zd, zdd, alpha)
+    params = ca.vertcat(m, sign)
+    kinds = [k % COLLISION_EVERY == 0 or k == len(times) - 1 for k in range(len(times))]
+    sample_rows = [_sample_rows(instant, nz, weight_ref, limits, collision) for collision in (False, True)]
     rows, lo, hi = [ca.vec(U - lifted)], [0.0] * U.numel(), [0.0] * U.numel()
-    for k in range(len(times)):
-        at = {key: val[:, k] for key, val in outs.items()}
-        collision = k % COLLISION_EVERY == 0 or k == len(times) - 1
-        rk, lk, hk = formulation.path_rows(at, weight_ref, limits, collision)
-        rows += rk
+    rows_at = []
+    for k, collision in enumerate(kinds):
+        function, lk, hk = sample_rows[collision]
+        rows_at.append(list(range(len(lo), len(lo) + len(lk))))
+        rows.append(function(w[:, k], params))
         lo += lk
         hi += hk
-    first, last = 0, len(times) - 1
+
+    def at(k: int) -> dict:
+        parts = (w[:nz, k], w[nz:2 * nz, k], w[2 * nz:3 * nz, k], w[3 * nz:, k], m)
+        return dict(zip(instant.name_out(), instant(*parts)))
+
+    first, last = at(0), at(len(times) - 1)
     com_lo, com_hi = final_com_range(step_length)
-    boundary = [outs["com_vel"][1, first], outs["com_acc"][1, first],  # eq. 12
-                outs["com"][0, last], outs["com_vel"][:, last], outs["com_acc"][:, last]]  # eq. 15
+    boundary = [first["com_vel"][1], first["com_acc"][1],  # eq. 12
+                last["com"][0], last["com_vel"], last["com_acc"]]  # eq. 15
     rows += boundary
     lo += [0.0, 0.0, com_lo, 0.0, 0.0, 0.0, 0.0]
     hi += [0.0, 0.0, com_hi, 0.0, 0.0, 0.0, 0.0]
@@ -139,22 +149,35 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     hi += [math.pi / 2] * n
 
     g = ca.vertcat(*rows)
-    objective = -sign * outs["com_vel"][0, first]
-    nlp = {"x": ca.vertcat(x, ca.vec(U)), "p": ca.vertcat(m, sign), "f": objective, "g": g}
+    objective = -sign * first["com_vel"][0]
+    nlp = {"x": ca.vertcat(x, ca.vec(U)), "p": params, "f": objective, "g": g}
     # NaNs at trial points (a leg out of reach) are expected: IPOPT steps back from them
     opts = {"ipopt": IPOPT | {"max_cpu_time": MAX_CPU_S}, "print_time": False, "expand": True,
             "show_eval_warnings": False}
-    solver = ca.nlpsol("op3_bsb", "ipopt", nlp, opts)
+    sampling = {"w": w, "rows_at": rows_at, "kinds": [int(c) for c in kinds], "rows": [f for f, _, _ in sample_rows]}
+    derivatives = sample_derivatives.derivatives(nlp, **sampling, name="op3_bsb_sample")
+    solver = ca.nlpsol("op3_bsb", "ipopt", nlp, opts | derivatives)
 
     lbx = np.full((n, nz), -np.inf)
     ubx = np.full((n, nz), np.inf)
     for col, joint in ((head, "head_tilt"), (arm, op3.ARMS[0])):
         lbx[:, col], ubx[:, col] = op3.joint_limits(limits)[joint]
     free = np.full(U.numel(), np.inf)
-    return _Problem(solver, nlp, opts, spline, times, instant, ca.Function("lift", [x], [ca.vec(lifted)]),
+    return _Problem(solver, nlp, opts, derivatives, sampling, spline, times, instant,
+                    ca.Function("lift", [x], [ca.vec(lifted)]),
                     np.r_[lbx.T.ravel(), np.zeros(A.numel()), -free],
                     np.r_[ubx.T.ravel(), np.ones(A.numel()), free], np.array(lo), np.array(hi),
                     nz, step_length, description, limits, time.perf_counter() - start)
+
+
+def _sample_rows(instant: ca.Function, nz: int, weight: float, limits: str, collision: bool):
+    """One constraint sample's path rows as a function of its lifted vector w = (z, zd, zdd, alpha)
+    and the parameters (m, sign), with the rows' bounds."""
+    w, params = ca.SX.sym("w", 3 * nz + len(formulation.ALPHAS)), ca.SX.sym("p", 2)
+    out = dict(zip(instant.name_out(), instant(w[:nz], w[nz:2 * nz], w[2 * nz:3 * nz], w[3 * nz:], params[0])))
+    rows, lo, hi = formulation.path_rows(out, weight, limits, collision)
+    name = "op3_rows_collision" if collision else "op3_rows"
+    return ca.Function(name, [w, params], [ca.vertcat(*rows)]), lo, hi
 
 
 def problem(step_length: float = 0.0, description: str = "paper", limits: str = "default") -> _Problem:
@@ -171,6 +194,17 @@ def _split(prob: _Problem, x) -> tuple[np.ndarray, np.ndarray]:
     n = prob.spline.n_ctrl
     x = np.asarray(x, dtype=float).ravel()
     return x[: n * prob.nz].reshape(prob.nz, n).T, x[n * prob.nz:].reshape(-1, len(formulation.ALPHAS)).T
+
+
+def scaled(prob: _Problem, x, k: float) -> np.ndarray:
+    """Decision vector x with every control point's departure from the first (the initial pose)
+    scaled by k: the motion starts from the same pose with k times x's rates, k times its
+    accelerations at t = 0 and the same contact split."""
+    x = np.array(x, dtype=float).ravel()
+    n = prob.spline.n_ctrl
+    P = x[: n * prob.nz].reshape(prob.nz, n)
+    x[: n * prob.nz] = (P[:, :1] + k * (P - P[:, :1])).ravel()
+    return x
 
 
 def evaluate(prob: _Problem, x, mass: float, times) -> dict[str, np.ndarray]:

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from bsb_explorer.models import op3, op3_pose
-from bsb_explorer.problems import op3_bsb
+from bsb_explorer.problems import op3_bsb, sample_derivatives
 from bsb_explorer.problems import op3_formulation as formulation
 from bsb_explorer.simulation.settings import FEASIBLE, MARGIN_IPOPT
 
@@ -26,75 +26,84 @@ _SOLVERS: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
 """Margin solvers by the id of their BSB problem (`op3_bsb.problem` keeps every one for the process)."""
 
 
-def _margin_rows(prob, x, s, mass) -> list:
-    """Rows that are >= 0 when every bounded quantity keeps the margin s."""
-    nz, samples = prob.nz, len(prob.times)
-    alphas, lifted = _alphas(prob, x), _lifted(prob, x)
-    outs = dict(zip(prob.instant.name_out(),
-                    prob.instant.map(samples)(lifted[:nz, :], lifted[nz:2 * nz, :], lifted[2 * nz:, :], alphas, mass)))
+def _margin_rows(prob, w, params) -> ca.SX:
+    """One sample's rows that are >= 0 when every bounded quantity there keeps the margin s: w is the
+    sample's lifted vector (`problems.op3_bsb`) with s appended, params the NLP's (m, sign)."""
+    nz, s = prob.nz, w[-1]
+    out = dict(zip(prob.instant.name_out(),
+                   prob.instant(w[:nz], w[nz:2 * nz], w[2 * nz:3 * nz], w[3 * nz:-1], params[0])))
     names = list(op3.JOINT_NAMES)
-    actuated = [names.index(j) for j in op3.ACTUATED_JOINTS]
-    tau = outs["tau"] / op3.TORQUE_LIMIT
-    speed = ca.vertcat(*[outs["qd"][i, :] for i in actuated]) / op3.SPEED_LIMIT
+    tau = out["tau"] / op3.TORQUE_LIMIT
+    speed = ca.vertcat(*[out["qd"][names.index(j)] for j in op3.ACTUATED_JOINTS]) / op3.SPEED_LIMIT
     weight = (op3_pose.stance_model(prob.description)[0].mass + 1.0) * op3.GRAVITY  # the NLP's force scale
     half = (op3.SOLE_TOE - op3.SOLE_HEEL) / 2
-    fn2, m2 = outs["force2"][1, :] / weight, outs["moment2"] / weight
-    com_lo, com_hi = op3_bsb.final_com_range(prob.step_length)
-    com_half = (com_hi - com_lo) / 2
+    fn2, m2 = out["force2"][1] / weight, out["moment2"] / weight
     rows = []
     # |value| <= 1 - s; not the joint speed itself, which the push sets at t = 0 (k times the BSB's,
     # at its bound where the BSB is speed-limited): a margin on it would be 1 - k whatever the plan
     for value in (tau, tau + speed):
-        rows += [ca.vec(1 - s - value), ca.vec(1 - s + value)]
-    a5 = alphas[formulation.ALPHAS.index("alpha5"), :]  # foot 1's CoP as a fraction of its sole
-    rows += [ca.vec(a5 - s / 2), ca.vec(1 - s / 2 - a5)]
-    rows += [ca.vec(m2 - (op3.SOLE_HEEL + s * half) * fn2), ca.vec((op3.SOLE_TOE - s * half) * fn2 - m2)]
-    com_end = outs["com"][0, samples - 1]
-    rows += [com_end - com_lo - s * com_half, com_hi - s * com_half - com_end]
-    return rows
+        rows += [1 - s - value, 1 - s + value]
+    a5 = w[3 * nz + formulation.ALPHAS.index("alpha5")]  # foot 1's CoP as a fraction of its sole
+    rows += [a5 - s / 2, 1 - s / 2 - a5]
+    rows += [m2 - (op3.SOLE_HEEL + s * half) * fn2, (op3.SOLE_TOE - s * half) * fn2 - m2]
+    return ca.vertcat(*rows)
 
 
-def _lifted(prob, x):
-    """The lifted coordinates, rates and accelerations at the samples (3 nz x samples): the last
-    block of the decision vector (`problems.op3_bsb`)."""
-    samples = len(prob.times)
-    return ca.reshape(x[x.numel() - 3 * prob.nz * samples:], 3 * prob.nz, samples)
+def _final_com_rows(prob, s, mass) -> list:
+    """The final CoM X (eq. 15) a margin s inside its range (rows >= 0)."""
+    nz, w = prob.nz, prob.sampling["w"][:, -1]
+    out = dict(zip(prob.instant.name_out(), prob.instant(w[:nz], w[nz:2 * nz], w[2 * nz:3 * nz], w[3 * nz:], mass)))
+    com_lo, com_hi = op3_bsb.final_com_range(prob.step_length)
+    com_half = (com_hi - com_lo) / 2
+    return [out["com"][0] - com_lo - s * com_half, com_hi - s * com_half - out["com"][0]]
 
 
-def _alphas(prob, x):
-    """The contact split at the samples (3 x samples), whether the NLP holds it per sample or as
-    control points of the joints' spline (then evaluated at the samples)."""
-    n, nz, na, samples = prob.spline.n_ctrl, prob.nz, len(formulation.ALPHAS), len(prob.times)
-    columns = (x.numel() - n * nz - 3 * nz * samples) // na
-    block = ca.reshape(x[n * nz: n * nz + na * columns], na, columns)
-    return block if columns == samples else ca.mtimes(block, ca.DM(prob.spline.basis(prob.times, 0).T))
-
-
-def _rest_rows(prob, x):
+def _rest_rows(prob):
     """Rates and accelerations of every free coordinate at T (rows = 0): the robot at rest at the end.
     The BSB's own end (eq. 15) stills only the CoM; its solutions end with joints still turning
     (measured: the knees at 1.6 rad/s, 28 rad/s^2 in a k = 0.8 plan), and a servo that then holds
     the final pose stops them at once, which tipped the simulated feet 0.2 s after every such plan."""
-    return _lifted(prob, x)[prob.nz:, len(prob.times) - 1]
+    return prob.sampling["w"][prob.nz:3 * prob.nz, -1]
+
+
+def margin_nlp(prob) -> tuple[dict, dict, np.ndarray, np.ndarray]:
+    """The margin NLP of a built BSB problem: (nlp, its derivatives for nlpsol, lbg, ubg).
+
+    Its rows: the BSB NLP's, then each sample's margin rows (`_margin_rows`), the final CoM's and the
+    rest at T; derivatives assembled from one sample's (`problems.sample_derivatives`), as the BSB
+    NLP's are."""
+    nlp, sampling = prob.nlp, prob.sampling
+    x, mass, s = nlp["x"], nlp["p"][0], ca.SX.sym("s")
+    samples = sampling["w"].shape[1]
+    w = ca.vertcat(sampling["w"], ca.repmat(s, 1, samples))
+    ws, ps = ca.SX.sym("w", w.shape[0]), ca.SX.sym("p", nlp["p"].numel())
+    margin = ca.Function("op3_margin_rows", [ws, ps], [_margin_rows(prob, ws, ps)])
+    per_sample = margin.size1_out(0)
+    kinds = [ca.Function(f"op3_margin_{f.name()}", [ws, ps], [ca.vertcat(f(ws[:-1], ps), margin(ws, ps))])
+             for f in sampling["rows"]]
+    extra = ca.vertcat(*[margin(w[:, k], nlp["p"]) for k in range(samples)], *_final_com_rows(prob, s, mass))
+    rest = _rest_rows(prob)
+    g = ca.vertcat(nlp["g"], extra, rest)
+    offset = nlp["g"].numel()
+    rows_at = [list(at) + list(range(offset + k * per_sample, offset + (k + 1) * per_sample))
+               for k, at in enumerate(sampling["rows_at"])]
+    lbg = np.r_[prob.lbg, np.zeros(extra.shape[0] + rest.shape[0])]
+    ubg = np.r_[prob.ubg, np.full(extra.shape[0], np.inf), np.zeros(rest.shape[0])]
+    out = {"x": ca.vertcat(x, s), "p": nlp["p"], "f": -s, "g": g}
+    derivatives = sample_derivatives.derivatives(out, w, rows_at, sampling["kinds"], kinds, "op3_margin_sample")
+    return out, derivatives, lbg, ubg
 
 
 def _solver(prob) -> tuple[ca.Function, np.ndarray, np.ndarray]:
-    """The margin NLP of a built BSB problem, with its row bounds (built once per process)."""
+    """The margin NLP's solver, with its row bounds (built once per process)."""
     key = id(prob)
     if key not in _SOLVERS:
-        nlp = prob.nlp
-        x, mass, s = nlp["x"], nlp["p"][0], ca.SX.sym("s")
-        extra = ca.vertcat(*_margin_rows(prob, x, s, mass))
-        rest = _rest_rows(prob, x)
-        g = ca.vertcat(nlp["g"], extra, rest)
-        lbg = np.r_[prob.lbg, np.zeros(extra.shape[0] + rest.shape[0])]
-        ubg = np.r_[prob.ubg, np.full(extra.shape[0], np.inf), np.zeros(rest.shape[0])]
+        nlp, derivatives, lbg, ubg = margin_nlp(prob)
         # The BSB NLP's options under MARGIN_IPOPT: its iteration cap decides where a solve ends, and
         # the BSB's CPU cap (`op3_settings.MAX_CPU_S`) comes along, which only stops a solve stuck in
         # MUMPS re-allocations (two margin solves of the simulation build ran 14 min before it).
-        opts = {**prob.opts, "ipopt": {**prob.opts["ipopt"], **MARGIN_IPOPT}}
-        solver = ca.nlpsol("op3_margin", "ipopt", {"x": ca.vertcat(x, s), "p": nlp["p"], "f": -s, "g": g}, opts)
-        _SOLVERS[key] = (solver, lbg, ubg)
+        opts = {**prob.opts, **derivatives, "ipopt": {**prob.opts["ipopt"], **MARGIN_IPOPT}}
+        _SOLVERS[key] = (ca.nlpsol("op3_margin", "ipopt", nlp, opts), lbg, ubg)
     return _SOLVERS[key]
 
 

@@ -169,7 +169,8 @@ def op3_push(condition: Op3Condition, k: float, bsb: dict | None = None) -> Push
     if k < 1.0:
         names = list(op3.JOINT_NAMES)
         free = [names.index(group[0]) for group in op3_pose.FREE_COORDINATES]
-        raw = op3_bsb.solve_op3(condition, warm=bsb, initial_rates=qdot0[free])
+        start = {"warm_start": {"x": op3_bsb.scaled(prob, bsb["warm_start"]["x"], k).tolist()}}  # OP3_PLAN_START
+        raw = op3_bsb.solve_op3(condition, warm=start, initial_rates=qdot0[free])
         plan, kind = boundary, "boundary_fallback"
         if raw["success"]:
             # a feasible plan from the start, then the one with the widest margin to the limits

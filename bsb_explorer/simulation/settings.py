@@ -31,16 +31,27 @@ OP3_BSB = "the stored solution"
 store keeps exact (`blobs.EXACT`); a condition with none is solved. The simulation used to re-solve
 it from the stored (rounded) one, and two conditions of the suite ended with no row: the re-solve
 reached the CPU cap (sl = 0.5 fl, hip 0.19 m, 0 kg) or failed (basin CoM X 0.043 m forward)."""
+OP3_PLAN_START = "the BSB motion scaled by k"
+"""Where the OP3's feasible solve from a push below the BSB (k < 1) starts: the BSB motion with every
+control point's departure from the initial pose scaled by k (`op3_bsb.scaled`), which has the push's
+initial rates and gentler accelerations. It used to start from the BSB motion with only its second
+control point moved to those rates: a kink that put the first iterate 8.8 out of feasibility and
+IPOPT into restoration; measured at 0.6 kg, hip 0.19 m, sl = 0, k = 0.8, that solve reached the CPU
+cap (286 s of CPU, 41 iterations) where the scaled start solves in 11 iterations (0.5 s)."""
 MARGIN_BISECTIONS = 7
 """Bisection steps on the limit scale of a plan from the start (resolution 1/128 of [0, 1])."""
 FREE_SPLIT = (0.5, 0.5, 0.5)
 """Contact split (alpha1, alpha2, alpha5) of the static torques that hold the pose before the push:
 half the weight on foot 1, no friction, its CoP at the sole centre; foot 2 takes the rest."""
-MARGIN_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 3, "max_iter": 60,
+MARGIN_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 3, "max_iter": 150,
                 "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8, "slack_bound_frac": 1e-8,
                 "mu_init": 1e-4}
 """Looser than the BSB's own tolerances, and an iteration cap: the margin need not be optimal, the plan
-only feasible with a wide one, so the last iterate is kept if it is feasible (`FEASIBLE`). A cap on
+only feasible with a wide one, so the last iterate is kept if it is feasible (`FEASIBLE`). The cap was
+60 while an iteration cost 0.2-2 s; with the assembled, compiled derivatives and one OpenBLAS thread
+(about 60 ms an iteration) 150: measured at 0.6 kg, hip 0.19 m, sl = 0, k = 0.9, 0.95 and 0.97 then
+converge in 80-104 iterations (margins 0.122, 0.062, 0.037), where at 60 the last two stopped at
+infeasible iterates and their plans fell back to the bare feasible one. A cap on
 iterations, not on time: a CPU-time limit (4 s, once) cut the same solve at different iterates on a
 loaded and a quiet machine, and on the loaded one at an infeasible one. The start is a feasible plan,
 so IPOPT is told not to push it off its bounds (its default push put the first iterate 73 N or
@@ -85,7 +96,8 @@ def settings() -> dict:
         "outcome": {"tip_height": outcome.TIP_HEIGHT, "slip_distance": outcome.SLIP_DISTANCE,
                     "fall_height": outcome.FALL_HEIGHT, "rest": [outcome.REST_COM_SPEED, outcome.REST_JOINT_SPEED,
                                                                  outcome.REST_WINDOW]},
-        "reference": {"op3_bsb": OP3_BSB, "margin_bisections": MARGIN_BISECTIONS, "free_split": FREE_SPLIT,
+        "reference": {"op3_bsb": OP3_BSB, "op3_plan_start": OP3_PLAN_START, "margin_bisections": MARGIN_BISECTIONS,
+                      "free_split": FREE_SPLIT,
                       "op3_margin": {"ipopt": MARGIN_IPOPT, "feasible": FEASIBLE}},
         "validate": {"k_grid": K_GRID, "bisections": BISECTIONS, "k_ceiling": K_CEILING},
     }
