@@ -18,6 +18,7 @@ import os
 import statistics
 import time
 
+from bsb_explorer import native
 from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.problems import op3_bsb
 from bsb_explorer.problems.op3_settings import HIP_HEIGHTS, STEP_LENGTHS
@@ -51,6 +52,11 @@ def main() -> None:
     print(f"cold: median {cold_median:.3f} s wall, {statistics.median(cold_cpu):.3f} s CPU, median "
           f"{statistics.median(r['iterations'] for r in cold)} iterations, "
           f"{sum(r['success'] for r in cold)}/{len(cold)} solved")
+    stats = op3_bsb.problem(0.0).solver.stats()  # the last cold solve's
+    per_call = {name: 1e3 * stats[f"t_wall_nlp_{name}"] / max(stats[f"n_call_nlp_{name}"], 1)
+                for name in ("hess_l", "jac_g")}
+    print(f"derivatives per call (last cold solve): Hessian {per_call['hess_l']:.2f} ms, Jacobian "
+          f"{per_call['jac_g']:.2f} ms ({'compiled' if native.enabled() and native._compiler() else 'CasADi VM'})")
     # two chains of the Fig. 6 sweep as they run: along the mass in 0.1 kg steps, each point started
     # from the last one's primal and dual solution (`sweeps_op3.solve_chain`, here one solve at a time)
     warm, warm_cpu = [], []

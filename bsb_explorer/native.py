@@ -22,8 +22,9 @@ import casadi as ca
 from bsb_explorer.paths import cache_dir
 
 FLAGS = ("-O1", "-shared", "-fPIC")
-"""-O1: measured on one OP3 sample's derivatives (1.8 MB of C), 11.5 s to compile and 10x the virtual
-machine's speed; -O2 took 19.7 s for 10-30 % more, -O0 2.3 s for half the speed of -O1."""
+"""-O1: timed by compiling one OP3 sample's generated derivatives (1.8 MB of C) with each level, 11.5 s
+to compile and 10x the virtual machine's speed; -O2 took 19.7 s for 10-30 % more, -O0 2.3 s for half
+the speed of -O1."""
 COMPILE_TIMEOUT_S = 600.0
 _log = logging.getLogger(__name__)
 

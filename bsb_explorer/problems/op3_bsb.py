@@ -130,12 +130,7 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
         rows.append(function(w[:, k], params))
         lo += lk
         hi += hk
-
-    def at(k: int) -> dict:
-        parts = (w[:nz, k], w[nz:2 * nz, k], w[2 * nz:3 * nz, k], w[3 * nz:, k], m)
-        return dict(zip(instant.name_out(), instant(*parts)))
-
-    first, last = at(0), at(len(times) - 1)
+    first, last = at_sample(instant, nz, w[:, 0], m), at_sample(instant, nz, w[:, -1], m)
     com_lo, com_hi = final_com_range(step_length)
     boundary = [first["com_vel"][1], first["com_acc"][1],  # eq. 12
                 last["com"][0], last["com_vel"], last["com_acc"]]  # eq. 15
@@ -170,12 +165,18 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
                     nz, step_length, description, limits, time.perf_counter() - start)
 
 
+def at_sample(instant: ca.Function, nz: int, w, m) -> dict:
+    """The instant function's outputs (symbolic) at one sample's lifted vector w = (z, zd, zdd,
+    alpha), with the object mass m."""
+    parts = (w[:nz], w[nz:2 * nz], w[2 * nz:3 * nz], w[3 * nz:3 * nz + len(formulation.ALPHAS)], m)
+    return dict(zip(instant.name_out(), instant(*parts)))
+
+
 def _sample_rows(instant: ca.Function, nz: int, weight: float, limits: str, collision: bool):
     """One constraint sample's path rows as a function of its lifted vector w = (z, zd, zdd, alpha)
     and the parameters (m, sign), with the rows' bounds."""
     w, params = ca.SX.sym("w", 3 * nz + len(formulation.ALPHAS)), ca.SX.sym("p", 2)
-    out = dict(zip(instant.name_out(), instant(w[:nz], w[nz:2 * nz], w[2 * nz:3 * nz], w[3 * nz:], params[0])))
-    rows, lo, hi = formulation.path_rows(out, weight, limits, collision)
+    rows, lo, hi = formulation.path_rows(at_sample(instant, nz, w, params[0]), weight, limits, collision)
     name = "op3_rows_collision" if collision else "op3_rows"
     return ca.Function(name, [w, params], [ca.vertcat(*rows)]), lo, hi
 

@@ -25,9 +25,10 @@ def derivatives(nlp: dict, w: ca.SX, rows_at: list[list[int]], kinds: list[int],
     `rows[kinds[k]](w[:, k], p)`, with `w` an expression linear in x (one column per sample)."""
     x, p, g, f = nlp["x"], nlp["p"], nlp["g"], nlp["f"]
     nw = w.shape[0]
-    if ca.depends_on(ca.jacobian(ca.vec(w), x), x):
+    dw = ca.jacobian(ca.vec(w), x)
+    if ca.depends_on(dw, x):
         raise ValueError("the samples' vectors must be linear in x")
-    dw = ca.evalf(ca.jacobian(ca.vec(w), x))
+    dw = ca.evalf(dw)
     place = [dw[k * nw:(k + 1) * nw, :] for k in range(w.shape[1])]
 
     ws, ps = ca.SX.sym("w", nw), ca.SX.sym("p", p.numel())

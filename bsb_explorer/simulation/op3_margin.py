@@ -30,8 +30,7 @@ def _margin_rows(prob, w, params) -> ca.SX:
     """One sample's rows that are >= 0 when every bounded quantity there keeps the margin s: w is the
     sample's lifted vector (`problems.op3_bsb`) with s appended, params the NLP's (m, sign)."""
     nz, s = prob.nz, w[-1]
-    out = dict(zip(prob.instant.name_out(),
-                   prob.instant(w[:nz], w[nz:2 * nz], w[2 * nz:3 * nz], w[3 * nz:-1], params[0])))
+    out = op3_bsb.at_sample(prob.instant, nz, w, params[0])
     names = list(op3.JOINT_NAMES)
     tau = out["tau"] / op3.TORQUE_LIMIT
     speed = ca.vertcat(*[out["qd"][names.index(j)] for j in op3.ACTUATED_JOINTS]) / op3.SPEED_LIMIT
@@ -51,8 +50,7 @@ def _margin_rows(prob, w, params) -> ca.SX:
 
 def _final_com_rows(prob, s, mass) -> list:
     """The final CoM X (eq. 15) a margin s inside its range (rows >= 0)."""
-    nz, w = prob.nz, prob.sampling["w"][:, -1]
-    out = dict(zip(prob.instant.name_out(), prob.instant(w[:nz], w[nz:2 * nz], w[2 * nz:3 * nz], w[3 * nz:], mass)))
+    out = op3_bsb.at_sample(prob.instant, prob.nz, prob.sampling["w"][:, -1], mass)
     com_lo, com_hi = op3_bsb.final_com_range(prob.step_length)
     com_half = (com_hi - com_lo) / 2
     return [out["com"][0] - com_lo - s * com_half, com_hi - s * com_half - out["com"][0]]
