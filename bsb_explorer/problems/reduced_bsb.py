@@ -27,7 +27,7 @@ from ..conditions import ReducedCondition
 from ..dynamics.reduced import symbolic_functions
 from ..models.reduced import ReducedMechanism, initial_pose
 from .bspline import UniformBSpline
-from .reduced_settings import FRESH_SQP, IPOPT_OPTIONS, MAX_ITER, SQP_OPTIONS, Discretisation, settings
+from .reduced_settings import FRESH_SQP, IPOPT_OPTIONS, MAX_CPU_S, MAX_ITER, SQP_OPTIONS, Discretisation, settings
 
 ACTIVE_TOL = 1e-3  # relative closeness to a bound that counts as active
 ACTIVE_KEYS = ("torque_t0", "torque_any", "cop", "cop_any", "velocity_limit", "friction")
@@ -104,10 +104,10 @@ class ReducedBSB:
         mech: ReducedMechanism = ReducedMechanism(),
         disc: Discretisation = Discretisation(),
         max_iter: int = MAX_ITER,
-        max_wall_time: float = 10.0,
+        max_cpu_s: float = MAX_CPU_S,
     ) -> None:
         self.mech, self.disc = mech, disc
-        self.max_iter, self.max_wall_time = max_iter, max_wall_time
+        self.max_iter, self.max_cpu_s = max_iter, max_cpu_s
         self.spline = UniformBSpline(disc.n_ctrl, disc.duration)
         self.fns = symbolic_functions(mech)
         self._evaluators: dict[bytes, ca.Function] = {}
@@ -153,7 +153,7 @@ class ReducedBSB:
         self._nlp = ca.Function("bsb_reduced_nlp", [x, p], [objective, g], ["x", "p"], ["f", "g"])
         with quiet_stdout():
             template = ca.nlpsol("bsb_reduced_sqp", "sqpmethod", self._nlp, SQP_OPTIONS | FRESH_SQP)
-            ipopt = IPOPT_OPTIONS | {"max_iter": self.max_iter, "max_wall_time": self.max_wall_time}
+            ipopt = IPOPT_OPTIONS | {"max_iter": self.max_iter, "max_cpu_time": self.max_cpu_s}
             self._ipopt = ca.nlpsol("bsb_reduced_ipopt", "ipopt", self._nlp, {"print_time": False, "ipopt": ipopt})
         self._sqp_derivatives = {"jac_fg": template.get_function("nlp_jac_fg"),
                                  "hess_lag": template.get_function("nlp_hess_l")}

@@ -39,6 +39,11 @@ paths. A sweep's path still depends only on its own inputs: each sweep starts it
 IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "mu_strategy": "adaptive",
                  "expect_infeasible_problem": "yes"}
 MAX_ITER = 200  # IPOPT's iteration limit
+MAX_CPU_S = 10.0
+"""CPU seconds one IPOPT solve may take (`max_cpu_time`); a quiet core needs 0.03 s, and 0.08 s to detect an
+infeasible mass (measured). Not in the key: it stops only a solve that would not end. CPU time, not wall time: a
+wall-time cap failed an infeasible point (2.8125 kg) as `Maximum_WallTime_Exceeded` on a stalled CI
+machine where a quiet one detects the infeasibility, so a result depended on the machine's load."""
 # A sweep's refined point more than this (relative) below the chord of its grid neighbours is taken for
 # a worse local optimum and solved again by IPOPT from the same neighbour (`sweeps`); part of the key,
 # since it changes the stored curves.
