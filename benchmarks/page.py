@@ -141,30 +141,37 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         db = livepage.working_db(Path(tmp) / "bsb.sqlite")
         # One worker, as `bsb-explorer serve` runs by default: it solves what the page queues.
-        with livepage.live_server(db, workers=1) as live, livepage.chromium() as browser:
+        with livepage.live_server(db, workers=1, warm_up=True) as live, livepage.chromium() as browser:
             # Headless Chromium draws the 3D view with SwiftShader, on the CPU the charts use too, so the
             # page is timed with the view and without it (a GPU takes that load off in a real browser).
             for label, query in (("3D view on", ""), ("3D view off", "?show_viewer=0")):
                 # The machine may be shared: the load average tells how far the figures can be compared.
                 print(f"-- {label}, load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
                 measure(browser, live.url + "/" + query, args.repeats, args.moves, viewer=not query)
-            print("-- solves, load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
-            solves(browser, live.url, args.new_curves)
+            # Solves too: SwiftShader's drawing of the playing 3D view takes 1.2-1.5 cores at nice -8
+            # (measured, Chromium's GPU process), and the workers run at nice 10 beside it.
+            runs = (("3D view on", "", 1.15, 0.0131), ("3D view off", "?show_viewer=0", 1.55, 0.0123))
+            for label, query, torque, com_x in runs:
+                print(f"-- solves, {label}, load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
+                solves(browser, live.url, query, args.new_curves, torque, com_x)
 
 
-def solves(browser, url: str, n: int) -> None:
-    """New reduced curves from slider release, and OP3 points (a stored one shown, one solved)."""
-    page, errors = livepage.open_page(browser, url + "/?mass=0.6")
-    # Torque limits between the stored 0.1 grid (1.15, 1.25, ...): each one a sweep not stored.
-    values = [round(1.15 + 0.1 * i, 2) for i in range(n)]
+def solves(browser, url: str, query: str, n: int, torque: float, com_x: float) -> None:
+    """New reduced curves from slider release (`n` torque limits from `torque` on, between the stored
+    0.1 grid), and OP3 points: stored ones shown in the 3D view (unless `query` hides it), and ones not
+    stored (initial CoM X from `com_x` on, off the basin's samples) solved."""
+    page, errors = livepage.open_page(browser, url + "/" + (query + "&" if query else "?") + "mass=0.6")
+    values = [round(torque + 0.1 * i, 2) for i in range(n)]
     timed = [page.evaluate(RELEASE_TO_CURVE, str(v)) for v in values]
     describe("new reduced curve, slider release to drawn", [t for t, _ in timed])
     describe("  of which queued to its job done (solve, poll)", [s for _, s in timed if s is not None])
-    stored = [{"model": "op3", "mass": m, "hip_height": 0.19, "step_length": 0.0, "direction": "forward",
-               "description": "paper"} for m in (0.3, 0.7, 1.1, 1.4)]
-    page.evaluate(OP3_SELECT, stored[0])  # the viewer's first OP3 motion loads the model
-    describe("OP3 point, click to its motion in the 3D view", [page.evaluate(OP3_SELECT, c) for c in stored[1:]])
-    describe("OP3 point not stored, queued to solved (one NLP)", [op3_solve(url, x) for x in (0.0131, 0.0217)], "s")
+    if not query:
+        stored = [{"model": "op3", "mass": m, "hip_height": 0.19, "step_length": 0.0, "direction": "forward",
+                   "description": "paper"} for m in (0.3, 0.7, 1.1, 1.4)]
+        page.evaluate(OP3_SELECT, stored[0])  # the viewer's first OP3 motion loads the model
+        describe("OP3 point, click to its motion in the 3D view", [page.evaluate(OP3_SELECT, c) for c in stored[1:]])
+    describe("OP3 point not stored, queued to solved (one NLP)",
+             [op3_solve(url, round(com_x + 0.0023 * i, 4)) for i in range(4)], "s")
     if errors:
         print("console errors:", *errors, sep="\n  ")
     page.close()

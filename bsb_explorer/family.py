@@ -71,6 +71,10 @@ class Family:
     default does not fit. Sized to about 10x what a job needs in a fresh worker (imports and NLP build
     included) on the loaded 2-core machine (`benchmarks/limits.py`, docs/BENCHMARKS.md), so a stuck
     solve is cut short where a slow one still finishes; the failure is then remembered."""
+    warm_up: str | None = None
+    """"module:function"() -> iterator: builds what its on-demand solves use, one piece per step, so a
+    served worker (`jobs.LocalExecutor` with warm-up) has it before the first job asks; a job that
+    arrives meanwhile waits for one piece at most."""
     constants: Callable[[], dict[str, float]] | None = None
     """The physical constants a client draws its results with (limits, lengths, gravity), pure data:
     `/api/models` serves them, so the page repeats none."""

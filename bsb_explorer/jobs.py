@@ -29,7 +29,7 @@ import threading
 import time
 import traceback
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any, Protocol
@@ -44,6 +44,7 @@ Progress = Callable[[int, int], None]
 ERROR_CHARS = 4000  # the tail of a traceback kept in a failed job's error
 WORKER_NICE = 10
 CANCEL_POLL_S = 0.1  # how soon a running job's worker is stopped after a cancel
+_DONE = object()
 
 
 def solve_task(payload: dict, progress: Progress) -> dict:
@@ -145,13 +146,28 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-def _worker_main(conn: Connection, parent: int) -> None:
-    """A worker process: run (target, payload) messages until the pipe closes."""
+def _warm_up_steps(targets: tuple[str, ...]) -> Iterator[Any]:
+    """Every warm-up's pieces in turn (`Family.warm_up`); one that fails is logged and left to the
+    first job that needs it."""
+    for target in targets:
+        try:
+            yield from resolve(target)()
+        except Exception:
+            log.exception("warm-up %s failed", target)
+
+
+def _worker_main(conn: Connection, parent: int, warm_up: tuple[str, ...] = ()) -> None:
+    """A worker process: run (target, payload) messages until the pipe closes, and the `warm_up`
+    pieces while none waits."""
     _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the server, which then stops us
     # Below the server in the CPU's queue: solves use what the answers to readers leave.
     os.nice(WORKER_NICE)
+    steps: Iterator[Any] | None = _warm_up_steps(warm_up)
     while True:
+        while steps is not None and not conn.poll(0):
+            if next(steps, _DONE) is _DONE:
+                steps = None
         try:
             message = conn.recv()
         except EOFError:
@@ -167,14 +183,14 @@ def _worker_main(conn: Connection, parent: int) -> None:
 class _WorkerProcess:
     """One worker process and its pipe; replaced whenever it dies or is killed."""
 
-    def __init__(self, ctx: mp.context.BaseContext) -> None:
-        self._ctx = ctx
+    def __init__(self, ctx: mp.context.BaseContext, warm_up: tuple[str, ...] = ()) -> None:
+        self._ctx, self._warm_up = ctx, warm_up
         self.closed = False
         self._start()
 
     def _start(self) -> None:
         ours, theirs = self._ctx.Pipe()
-        self.process = self._ctx.Process(target=_worker_main, args=(theirs, os.getpid()), daemon=True,
+        self.process = self._ctx.Process(target=_worker_main, args=(theirs, os.getpid(), self._warm_up), daemon=True,
                                          name="bsb-explorer-worker")
         self.process.start()
         theirs.close()
@@ -233,14 +249,15 @@ class _WorkerProcess:
 
 
 class LocalExecutor:
-    """`workers` local worker processes (default: one per core)."""
+    """`workers` local worker processes (default: one per core), each running the `warm_up` import
+    paths (`registry.warm_ups`) while it has no job."""
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, warm_up: tuple[str, ...] = ()) -> None:
         self.slots = workers if workers is not None else os.cpu_count() or 1
         # spawn, not fork: the server has threads (and maybe CasADi state) that a fork would copy mid-use.
         ctx = mp.get_context("spawn")
         self._idle: queue.SimpleQueue[_WorkerProcess] = queue.SimpleQueue()
-        self._all = [_WorkerProcess(ctx) for _ in range(self.slots)]
+        self._all = [_WorkerProcess(ctx, warm_up) for _ in range(self.slots)]
         for worker in self._all:
             self._idle.put(worker)
 
@@ -328,12 +345,14 @@ class DaskExecutor:
         self.client.close()
 
 
-def make_executor(workers: int | None = None, dask_scheduler: str | None = None) -> Executor | None:
+def make_executor(workers: int | None = None, dask_scheduler: str | None = None,
+                  warm_up: bool = False) -> Executor | None:
     """A Dask executor when a scheduler address is given, else `workers` local processes (default one
-    per core); None for workers=0, where jobs only queue (for a read-only server or tests)."""
+    per core) that build the families' on-demand NLPs while idle if `warm_up`; None for workers=0,
+    where jobs only queue (for a read-only server or tests)."""
     if dask_scheduler:
         return DaskExecutor(dask_scheduler)
-    return None if workers == 0 else LocalExecutor(workers)
+    return None if workers == 0 else LocalExecutor(workers, registry.warm_ups() if warm_up else ())
 
 
 def run_tasks(executor: Executor, tasks: list[tuple[str, dict]], on_done: Callable[[int, Any], None] | None = None,

@@ -73,12 +73,13 @@ class LiveServer:
 
 
 @contextmanager
-def live_server(db: Path, workers: int = 1) -> Iterator[LiveServer]:
-    """Serve `db` with the real app, a job queue of `workers` processes and a viser viewer, each on a
-    free loopback port, for the duration of the block."""
+def live_server(db: Path, workers: int = 1, warm_up: bool = False) -> Iterator[LiveServer]:
+    """Serve `db` with the real app, a job queue of `workers` processes (building the on-demand NLPs
+    while idle if `warm_up`, as `bsb-explorer serve` does) and a viser viewer, each on a free loopback
+    port, for the duration of the block."""
     viewer = Viewer(port=free_port())
     port = free_port()
-    app = create_app(db, workers=workers, viewer=viewer)
+    app = create_app(db, workers=workers, viewer=viewer, warm_up=warm_up)
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, name="uvicorn", daemon=True)
     thread.start()

@@ -60,6 +60,11 @@ def families() -> Iterator[Family]:
     return iter(tuple(_FAMILIES.values()))
 
 
+def warm_ups() -> tuple[str, ...]:
+    """The registered families' warm-up import paths (`Family.warm_up`), in registration order."""
+    return tuple(f.warm_up for f in _FAMILIES.values() if f.warm_up)
+
+
 def parse_condition(model: str, fields: dict) -> Condition:
     """Validate `fields` as a condition of the family `model`; raises UnknownFamily."""
     return get(model).parse(fields)

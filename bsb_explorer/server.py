@@ -108,7 +108,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, viewer_port: int | None = 8
         # The view is as private as writes, and answers the same host names.
         viewer = Viewer(host=host, port=viewer_port, token=token, allowed_hosts=allowed_hosts(host, extra_hosts))
     app = create_app(path, workers, dask_scheduler, token, viewer,
-                     allowed_hosts=allowed_hosts(host, extra_hosts))
+                     allowed_hosts=allowed_hosts(host, extra_hosts), warm_up=True)
     print(f"bsb-explorer: http://{host}:{port}/  (database {path})", file=sys.stderr)
     try:
         # No access log: at thousands of requests a second it costs more than the requests.

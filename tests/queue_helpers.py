@@ -41,6 +41,36 @@ def fail(payload: dict, progress) -> dict:
     raise RuntimeError("this task always fails")
 
 
+WARM_PIECES = 3
+_warmed: list[int] = []  # this worker's warm-up pieces done
+
+
+def warm_up_pieces():
+    """A warm-up (`Family.warm_up`) of WARM_PIECES pieces of 0.3 s, recorded in the worker."""
+    for i in range(WARM_PIECES):
+        time.sleep(0.3)
+        _warmed.append(i)
+        yield i
+
+
+def failing_warm_up():
+    """A warm-up whose first piece raises."""
+    yield from ()
+    raise RuntimeError("this warm-up always fails")
+
+
+def warmed(payload: dict, progress) -> dict:
+    """The warm-up pieces this worker has done, and its process id."""
+    return {"warmed": list(_warmed), "pid": os.getpid()}
+
+
+def built_nlps(payload: dict, progress) -> dict:
+    """The NLPs this worker has built: the OP3's step lengths, and the reduced solvers."""
+    from bsb_explorer.problems import op3_bsb, reduced_bsb
+
+    return {"op3": sorted(key[0] for key in op3_bsb._SOLVERS), "reduced": reduced_bsb._problem.cache_info().currsize}
+
+
 def register() -> None:
     for name in ("sleep", "crash", "fail"):
         jobs.register_test_kind(name, f"queue_helpers:{name}", timeout_s=30.0)

@@ -90,12 +90,13 @@ class PageFiles(StaticFiles):
 def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: str | None = None,
                token: str | None = None, viewer: Any = None, *,
                max_queued_per_client: int = MAX_QUEUED_PER_CLIENT,
-               allowed_hosts: Any = LOOPBACK_NAMES, max_body: int = MAX_BODY) -> FastAPI:
+               allowed_hosts: Any = LOOPBACK_NAMES, max_body: int = MAX_BODY, warm_up: bool = False) -> FastAPI:
     """The app over the database at `db_path`, running jobs on `workers` local processes (None: one per
     core; 0: none, jobs only queue) or the Dask cluster at `dask_scheduler`. With a `token`, POST and
     DELETE need `Authorization: Bearer <token>`. `viewer` is the 3D view the viewer routes drive.
     Requests for a Host name not in `allowed_hosts` (None: any) and bodies over `max_body` bytes are
-    refused before the app sees them (api/guard.py)."""
+    refused before the app sees them (api/guard.py). With `warm_up`, local workers build the families'
+    on-demand NLPs while idle (`jobs.make_executor`), so the first solve a page asks for skips the build."""
     store = Store(db_path)
     queue = JobQueue(store)
 
@@ -107,7 +108,7 @@ def create_app(db_path: str | Path, workers: int | None = None, dask_scheduler: 
         # full collection, about 30 ms that lands on whichever requests are in flight: the p99.
         gc.collect()
         gc.freeze()
-        queue.start(make_executor(workers, dask_scheduler))
+        queue.start(make_executor(workers, dask_scheduler, warm_up))
         try:
             yield
         finally:

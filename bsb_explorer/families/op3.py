@@ -32,6 +32,7 @@ FAMILY = Family(
     routes="bsb_explorer.api.routes_op3",
     cli_solve=True,
     scene="bsb_explorer.viewer:op3_scene",
+    warm_up="bsb_explorer.problems.op3_bsb:warm_up",
     # A point 6.4 s at load 6 before issue 13; with its collision rows and 8 samples an NLP costs 2-3
     # times as much per iteration, and at load 15-20 a cold point took up to 290 s and chains of 16
     # warm points ran past 600 s (killed, so the suite rebuild failed them).

@@ -26,6 +26,7 @@ FAMILY = Family(
     routes="bsb_explorer.api.routes_reduced",
     cli_solve=True,
     scene="bsb_explorer.viewer:reduced_scene",
+    warm_up="bsb_explorer.problems.reduced_bsb:warm_up",
     time_limits={"solve": 30.0, "sweep": 120.0},  # a point 2.9 s, a sweep 6.2 s in a fresh worker at load 6
     constants=constants,
 )

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import casadi as ca
@@ -48,6 +49,7 @@ from bsb_explorer.problems.op3_settings import (
     IPOPT,
     MAX_CPU_S,
     SAMPLES,
+    STEP_LENGTHS,
     WARM_IPOPT,
     horizon,
     settings,
@@ -146,9 +148,11 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     g = ca.vertcat(*rows)
     objective = -sign * first["com_vel"][0]
     nlp = {"x": ca.vertcat(x, ca.vec(U)), "p": params, "f": objective, "g": g}
-    # NaNs at trial points (a leg out of reach) are expected: IPOPT steps back from them
+    # NaNs at trial points (a leg out of reach) are expected: IPOPT steps back from them. No `nlp_grad`:
+    # it only gives the parameters' multipliers, which nothing reads, and its 600,000-instruction
+    # reverse sweep of g took 0.75 s of every solver's build.
     opts = {"ipopt": IPOPT | {"max_cpu_time": MAX_CPU_S}, "print_time": False, "expand": True,
-            "show_eval_warnings": False}
+            "show_eval_warnings": False, "no_nlp_grad": True, "calc_lam_p": False}
     sampling = {"w": w, "rows_at": rows_at, "kinds": [int(c) for c in kinds], "rows": [f for f, _, _ in sample_rows]}
     derivatives = sample_derivatives.derivatives(nlp, **sampling, name="op3_bsb_sample")
     solver = ca.nlpsol("op3_bsb", "ipopt", nlp, opts | derivatives)
@@ -187,6 +191,13 @@ def problem(step_length: float = 0.0, description: str = "paper", limits: str = 
     if key not in _SOLVERS:
         _SOLVERS[key] = _build(*key)
     return _SOLVERS[key]
+
+
+def warm_up() -> Iterator[float]:
+    """Builds the NLPs of the stored grid's step lengths (`Family.warm_up`), yielding each one's."""
+    for step_length in STEP_LENGTHS:
+        problem(step_length)
+        yield step_length
 
 
 def _split(prob: _Problem, x) -> tuple[np.ndarray, np.ndarray]:

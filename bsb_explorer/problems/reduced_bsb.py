@@ -16,6 +16,7 @@ import ctypes
 import os
 import sys
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager, redirect_stdout
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -367,6 +368,12 @@ def reduced_problem(disc: Discretisation | None = None) -> ReducedBSB:
 @lru_cache(maxsize=4)
 def _problem(disc: Discretisation) -> ReducedBSB:
     return ReducedBSB(disc=disc)
+
+
+def warm_up() -> Iterator[None]:
+    """Builds the default discretisation's solver, what sweeps on demand use (`Family.warm_up`)."""
+    reduced_problem()
+    yield
 
 
 def solve_reduced(condition: ReducedCondition) -> dict:
