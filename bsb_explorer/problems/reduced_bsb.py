@@ -24,6 +24,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .. import native
 from ..conditions import ReducedCondition
 from ..dynamics.reduced import symbolic_functions
 from ..models.reduced import ReducedMechanism, initial_pose
@@ -156,19 +157,29 @@ class ReducedBSB:
             template = ca.nlpsol("bsb_reduced_sqp", "sqpmethod", self._nlp, SQP_OPTIONS | FRESH_SQP)
             ipopt = IPOPT_OPTIONS | {"max_iter": self.max_iter, "max_cpu_time": self.max_cpu_s}
             self._ipopt = ca.nlpsol("bsb_reduced_ipopt", "ipopt", self._nlp, {"print_time": False, "ipopt": ipopt})
-        self._sqp_derivatives = {"jac_fg": template.get_function("nlp_jac_fg"),
-                                 "hess_lag": template.get_function("nlp_hess_l")}
-        # The line search's f and g are derived from the oracle on every build: through an MX call of
-        # the SX function that is a wrapper (a 0.2 ms build) rather than a symbolic copy of 680 rows
-        # (1.3 ms, measured).
-        xs, ps = ca.MX.sym("x", x.numel()), ca.MX.sym("p", p.numel())
-        self._sqp_oracle = ca.Function("bsb_reduced_nlp_mx", [xs, ps], self._nlp(xs, ps), ["x", "p"], ["f", "g"])
+        # The SQP's functions, compiled in the background (`native.compiled_later`): bitwise the same
+        # numbers, a third off a sweep (measured: 3 sweeps 2.18 s -> 1.53 s, the same paths), and a
+        # 37 s compile once per machine that no solve waits for.
+        self._sqp_functions = native.compiled_later(
+            [template.get_function("nlp_jac_fg"), template.get_function("nlp_hess_l"), self._nlp], "reduced_sqp")
+        self._sqp_parts: tuple[ca.Function, dict] | None = None
         self._ng = g.numel()
+
+    def _sqp_oracle_and_derivatives(self) -> tuple[ca.Function, dict]:
+        """The SQP's NLP function and derivatives, the compiled ones once they are there. The line search's
+        f and g are derived from the oracle on every build: through an MX call of the SX function that is
+        a wrapper (a 0.2 ms build) rather than a symbolic copy of 680 rows (1.3 ms, measured)."""
+        jac_fg, hess_lag, nlp = self._sqp_functions.current()
+        if self._sqp_parts is None or self._sqp_parts[1]["jac_fg"] is not jac_fg:
+            xs, ps = ca.MX.sym("x", nlp.size1_in(0)), ca.MX.sym("p", nlp.size1_in(1))
+            oracle = ca.Function("bsb_reduced_nlp_mx", [xs, ps], nlp(xs, ps), ["x", "p"], ["f", "g"])
+            self._sqp_parts = (oracle, {"jac_fg": jac_fg, "hess_lag": hess_lag})
+        return self._sqp_parts
 
     def _fresh_sqp(self) -> ca.Function:
         """An SQP solver whose QP solver has solved nothing yet (see SQP_CHAIN); call under quiet_stdout."""
-        options = SQP_OPTIONS | FRESH_SQP | self._sqp_derivatives
-        return ca.nlpsol("bsb_reduced_sqp", "sqpmethod", self._sqp_oracle, options)
+        oracle, derivatives = self._sqp_oracle_and_derivatives()
+        return ca.nlpsol("bsb_reduced_sqp", "sqpmethod", oracle, SQP_OPTIONS | FRESH_SQP | derivatives)
 
     def _joint_states(self, ctrl, times: np.ndarray):
         """q, qdot, qddot (2 x len(times)) of control points `ctrl` (numeric or symbolic)."""
