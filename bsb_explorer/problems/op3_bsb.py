@@ -18,8 +18,11 @@ Formulation (why, where it departs from a plain reading of the paper):
   (`FINAL_SAMPLES` in the last, where the final rest bends the motion most; the collision
   clearances at every `COLLISION_EVERY`-th of them), never only at knots;
   every result's `recheck` measures them on a grid RECHECK_REFINE times finer. Bounds that are
-  linear in the control points (head and arm ranges, arm orientation in [-pi/4, pi/2], eq. 16) hold
-  everywhere through the convex hull.
+  linear in the control points (head and arm ranges, arm orientation in [-pi/4, pi/2], eq. 16, and
+  the head's and arms' speeds on the derivative's control points) hold everywhere through the
+  convex hull. The speed rows are in addition to the sampled ones: sampled only, the head's tilt
+  rate passed its bound by 1.06 % between samples at a Fig. 9 basin point (and the hexagon by
+  1.16 %); with them 0.05 % and 0.10 %.
 - Final static equilibrium (eq. 15): CoM velocity and acceleration zero at T, CoM X within a foot
   length centred on the base of support.
 - Object mass, direction and initial pose are run-time inputs, so one solver is built per
@@ -144,6 +147,11 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
     rows.append(P[:, pitch] + P[:, arm] - math.pi / 2)
     lo += [-math.pi / 4] * n
     hi += [math.pi / 2] * n
+    hull = ca.DM(spline.derivative_hull())
+    for col in (head, arm):  # free coordinates: their speed is linear in the control points
+        rows.append(ca.mtimes(hull, P[:, col]) / op3.SPEED_LIMIT)
+        lo += [-1.0] * (n - 1)
+        hi += [1.0] * (n - 1)
 
     g = ca.vertcat(*rows)
     objective = -sign * first["com_vel"][0]

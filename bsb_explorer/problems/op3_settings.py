@@ -80,4 +80,5 @@ def settings() -> dict:
             "final_samples": FINAL_SAMPLES, "collision_every": COLLISION_EVERY, "mu": op3.MU,
             "horizon": {"sl_0": horizon(0.0), "sl_half_foot": horizon(0.5 * op3.FOOT_LENGTH)},
             "straight_knee": STRAIGHT_KNEE, "ipopt": IPOPT, "warm_ipopt": WARM_IPOPT,
-            "limits": op3.LIMITS, "collision": op3_collision.settings(), "contact_split": "bspline"}
+            "limits": op3.LIMITS, "collision": op3_collision.settings(), "contact_split": "bspline",
+            "speed_hull": ["head_tilt", "arms"]}
