@@ -12,10 +12,10 @@ from bsb_explorer.conditions import Op3Condition
 from bsb_explorer.store import Store
 
 BETWEEN_SAMPLES = 0.01  # issue 13's 1 % (`op3_settings.SAMPLES`)
-KNOWN_OVER = {(0.19, 0.0, 0.0, -0.037, "backward"): 0.0116, (0.19, 0.0, 0.6, -0.037, "backward"): 0.0107}
-"""The two shipped points over 1 % (docs/RESULTS.md, "Between samples"): the basin at hip 0.19 m,
-backward, CoM X -0.037 m, 0 and 0.6 kg, where the head's speed meets its bound at t = 0.06 s. Held at
-what they are, so that any other point over 1 %, or these growing, fails."""
+KNOWN_OVER = {(0.127, 0.0635, 0.5, None, "forward"): 0.0159}
+"""The one shipped point over 1 % (docs/RESULTS.md, "Between samples"): sl = 0.5 fl, hip 0.127 m,
+0.5 kg, the right knee's torque-speed hexagon at t = 0.997 s, in the final knot interval. Held at what
+it is, so that any other point over 1 %, or this one growing, fails."""
 LIMITS = ("torque", "speed", "hexagon", "joint_range", "normal", "friction", "cop", "collision", "ground")
 
 

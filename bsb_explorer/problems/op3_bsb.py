@@ -21,8 +21,8 @@ Formulation (why, where it departs from a plain reading of the paper):
   linear in the control points (head and arm ranges, arm orientation in [-pi/4, pi/2], eq. 16, and
   the head's and arms' speeds on the derivative's control points) hold everywhere through the
   convex hull. The speed rows are in addition to the sampled ones: sampled only, the head's tilt
-  rate passed its bound by 1.06 % between samples at a Fig. 9 basin point (and the hexagon by
-  1.16 %); with them 0.05 % and 0.10 %.
+  rate passed its bound by 1.07 % between samples at a Fig. 9 basin point (0.6 kg) and the hexagon
+  by 1.16 % at another (0 kg); with them, 0.03 % and 0.05 % there (docs/RESULTS.md).
 - Final static equilibrium (eq. 15): CoM velocity and acceleration zero at T, CoM X within a foot
   length centred on the base of support.
 - Object mass, direction and initial pose are run-time inputs, so one solver is built per
