@@ -120,14 +120,14 @@ def compiled_later(functions: list[ca.Function], name: str) -> Deferred:
         return Deferred(functions, None)
     target = _target(functions, name)
     if not target.exists():
-        with tempfile.TemporaryDirectory() as tmp:
-            _compile_in_background(_source(functions, name, tmp), target)
+        _compile_in_background(functions, name, target)
     return Deferred(functions, target)
 
 
-def _compile_in_background(source: Path, target: Path) -> None:
-    """Start `python -m bsb_explorer.native` on a copy of `source` unless a compile of `target` is
-    under way (its lock is younger than COMPILE_TIMEOUT_S) or has failed before (its `.failed` note)."""
+def _compile_in_background(functions: list[ca.Function], name: str, target: Path) -> None:
+    """Start `python -m bsb_explorer.native` on the C source of `functions` unless a compile of `target`
+    is under way (its lock is younger than COMPILE_TIMEOUT_S) or has failed before (its `.failed`
+    note); the source is generated only by the process that starts the compile."""
     lock, failed = target.with_suffix(".compiling"), target.with_suffix(".failed")
     if failed.exists():
         return
@@ -143,7 +143,8 @@ def _compile_in_background(source: Path, target: Path) -> None:
         lock.unlink(missing_ok=True)  # a compile that died: the next caller starts another
         return
     kept = target.with_suffix(".c")
-    shutil.copyfile(source, kept)
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copyfile(_source(functions, name, tmp), kept)
     _BACKGROUND.append(subprocess.Popen([sys.executable, "-m", "bsb_explorer.native", str(kept), str(target)],
                                         start_new_session=True, stdin=subprocess.DEVNULL,
                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
