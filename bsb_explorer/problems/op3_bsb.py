@@ -82,6 +82,7 @@ class _Problem:
     ubx: np.ndarray
     lbg: np.ndarray
     ubg: np.ndarray
+    boundary_rows: dict[str, list[int]]  # g's rows of eq. 12 (at t = 0) and eq. 15 (at T), by name
     nz: int
     step_length: float
     description: str
@@ -137,9 +138,13 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
         hi += hk
     first, last = at_sample(instant, nz, w[:, 0], m), at_sample(instant, nz, w[:, -1], m)
     com_lo, com_hi = final_com_range(step_length)
-    boundary = [first["com_vel"][1], first["com_acc"][1],  # eq. 12
-                last["com"][0], last["com_vel"], last["com_acc"]]  # eq. 15
-    rows += boundary
+    boundary = {"com_vel_y0": first["com_vel"][1], "com_acc_y0": first["com_acc"][1],  # eq. 12
+                "com_x_T": last["com"][0], "com_vel_T": last["com_vel"], "com_acc_T": last["com_acc"]}  # eq. 15
+    boundary_rows, at = {}, len(lo)
+    for name, row in boundary.items():
+        boundary_rows[name] = list(range(at, at + row.numel()))
+        at += row.numel()
+    rows += list(boundary.values())
     lo += [0.0, 0.0, com_lo, 0.0, 0.0, 0.0, 0.0]
     hi += [0.0, 0.0, com_hi, 0.0, 0.0, 0.0, 0.0]
     # linear in control points, so they hold along the whole spline (convex hull), eq. 16
@@ -174,7 +179,7 @@ def _build(step_length: float, description: str, limits: str) -> _Problem:
                     ca.Function("lift", [x], [ca.vec(lifted)]),
                     np.r_[lbx.T.ravel(), np.zeros(A.numel()), -free],
                     np.r_[ubx.T.ravel(), np.ones(A.numel()), free], np.array(lo), np.array(hi),
-                    nz, step_length, description, limits, time.perf_counter() - start)
+                    boundary_rows, nz, step_length, description, limits, time.perf_counter() - start)
 
 
 def at_sample(instant: ca.Function, nz: int, w, m) -> dict:
@@ -260,6 +265,20 @@ def start_bounds(prob: _Problem, z0, initial_rates=None) -> tuple[np.ndarray, np
     return lbx, ubx
 
 
+def row_bounds(prob: _Problem, rates_given: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The rows' bounds; with the initial rates given (`start_bounds`), eq. 12's CoM Y velocity row
+    left unbounded. That row then depends on fixed control points only (through the first sample's
+    lifted coordinates and rates, which the lifting rows fix), so it is a constant, zero when the
+    rates are a multiple of a BSB solution's; kept as an equality it is a Jacobian row dependent on
+    the lifting rows, and the singular KKT matrix made MUMPS delay tens of thousands of pivots:
+    measured on a simulation plan (basin CoM X 0.019 m backward, k = 0.975), 79 s and 35 iterations
+    against 0.54 s and 16 with the row free, the same feasible set."""
+    lbg, ubg = prob.lbg.copy(), prob.ubg.copy()
+    if rates_given:
+        lbg[prob.boundary_rows["com_vel_y0"]], ubg[prob.boundary_rows["com_vel_y0"]] = -np.inf, np.inf
+    return lbg, ubg
+
+
 def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multipliers: bool = False,
               initial_rates=None) -> dict:
     """Solve one BSB point; never raises for a solver failure or a pose that does not exist.
@@ -299,8 +318,9 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
     sign = 1.0 if condition.direction == "forward" else -1.0
     start = time.perf_counter()
     x0 = np.clip(x0, lbx[: x0.size], ubx[: x0.size])
-    sol = solver(x0=np.r_[x0, np.array(prob.lift(x0)).ravel()], lbx=lbx, ubx=ubx, lbg=prob.lbg,
-                 ubg=prob.ubg, p=[condition.mass, sign], **duals)
+    lbg, ubg = row_bounds(prob, initial_rates is not None)
+    sol = solver(x0=np.r_[x0, np.array(prob.lift(x0)).ravel()], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                 p=[condition.mass, sign], **duals)
     elapsed = time.perf_counter() - start
     stats = solver.stats()
     x = np.array(sol["x"]).ravel()[: x0.size]

@@ -4,8 +4,9 @@ A push of k < 1 times the BSB leaves the BSB NLP without an objective (qdot(0) i
 feasible point hugs the limits as the boundary solution does: measured at 0.6 kg, hip 0.19 m, sl = 0,
 the plans for k = 0.8-0.95 put a sole's CoP within 0.3 mm of its toe and end with the CoM at 0.035-0.061
 m of a 0.0635 m half sole, so the first tracking error of the simulated robot tips a foot. This NLP
-is the BSB NLP (`problems.op3_bsb`, the same variables, rows and bounds) with one more variable, the
-margin s, maximised, and rows that keep the limits the BSB says bind (torque, the torque-speed
+is the BSB NLP (`problems.op3_bsb`, the same variables and bounds, its rows but
+`settings.MARGIN_IMPLIED_ROWS`) with one
+more variable, the margin s, maximised, and rows that keep the limits the BSB says bind (torque, the torque-speed
 hexagon, both soles' CoP, the final CoM range) a fraction s of its half range inside it, and that
 ends with the whole robot at rest (`_rest_rows`). The reduced
 mechanism's plans do the same by bisection on a limit scale (`reference.widest_margin_plan`); here
@@ -20,7 +21,7 @@ import numpy as np
 from bsb_explorer.models import op3, op3_pose
 from bsb_explorer.problems import op3_bsb, sample_derivatives
 from bsb_explorer.problems import op3_formulation as formulation
-from bsb_explorer.simulation.settings import FEASIBLE, MARGIN_IPOPT
+from bsb_explorer.simulation.settings import FEASIBLE, MARGIN_IMPLIED_ROWS, MARGIN_IPOPT
 
 _SOLVERS: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
 """Margin solvers by the id of their BSB problem (`op3_bsb.problem` keeps every one for the process)."""
@@ -67,9 +68,9 @@ def _rest_rows(prob):
 def margin_nlp(prob) -> tuple[dict, dict, np.ndarray, np.ndarray]:
     """The margin NLP of a built BSB problem: (nlp, its derivatives for nlpsol, lbg, ubg).
 
-    Its rows: the BSB NLP's, then each sample's margin rows (`_margin_rows`), the final CoM's and the
-    rest at T; derivatives assembled from one sample's (`problems.sample_derivatives`), as the BSB
-    NLP's are."""
+    Its rows: the BSB NLP's but MARGIN_IMPLIED_ROWS, then each sample's margin rows (`_margin_rows`), the
+    final CoM's and the rest at T; derivatives assembled from one sample's
+    (`problems.sample_derivatives`), as the BSB NLP's are."""
     nlp, sampling = prob.nlp, prob.sampling
     x, mass, s = nlp["x"], nlp["p"][0], ca.SX.sym("s")
     samples = sampling["w"].shape[1]
@@ -81,12 +82,14 @@ def margin_nlp(prob) -> tuple[dict, dict, np.ndarray, np.ndarray]:
              for f in sampling["rows"]]
     extra = ca.vertcat(*[margin(w[:, k], nlp["p"]) for k in range(samples)], *_final_com_rows(prob, s, mass))
     rest = _rest_rows(prob)
-    g = ca.vertcat(nlp["g"], extra, rest)
-    offset = nlp["g"].numel()
+    drop = set(sum((prob.boundary_rows[name] for name in MARGIN_IMPLIED_ROWS), []))
+    keep = [i for i in range(nlp["g"].numel()) if i not in drop]  # the samples' rows come before these
+    g = ca.vertcat(nlp["g"][keep], extra, rest)
+    offset = len(keep)
     rows_at = [list(at) + list(range(offset + k * per_sample, offset + (k + 1) * per_sample))
                for k, at in enumerate(sampling["rows_at"])]
-    lbg = np.r_[prob.lbg, np.zeros(extra.shape[0] + rest.shape[0])]
-    ubg = np.r_[prob.ubg, np.full(extra.shape[0], np.inf), np.zeros(rest.shape[0])]
+    lbg = np.r_[prob.lbg[keep], np.zeros(extra.shape[0] + rest.shape[0])]
+    ubg = np.r_[prob.ubg[keep], np.full(extra.shape[0], np.inf), np.zeros(rest.shape[0])]
     out = {"x": ca.vertcat(x, s), "p": nlp["p"], "f": -s, "g": g}
     derivatives = sample_derivatives.derivatives(out, w, rows_at, sampling["kinds"], kinds, "op3_margin_sample")
     return out, derivatives, lbg, ubg

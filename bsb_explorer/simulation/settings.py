@@ -38,6 +38,18 @@ initial rates and gentler accelerations. It used to start from the BSB motion wi
 control point moved to those rates: a kink that put the first iterate 8.8 out of feasibility and
 IPOPT into restoration; measured at 0.6 kg, hip 0.19 m, sl = 0, k = 0.8, that solve reached the CPU
 cap (286 s of CPU, 41 iterations) where the scaled start solves in 11 iterations (0.5 s)."""
+OP3_PLAN_FREE_ROW = "eq. 12's CoM Y velocity, unbounded while the initial rates are given"
+"""How the OP3's plan from a push solves the BSB NLP with its initial rates given: that row is then a
+constant, dependent on the lifting rows (why and what it cost: `op3_bsb.row_bounds`)."""
+MARGIN_IMPLIED_ROWS = ("com_vel_y0", "com_vel_T", "com_acc_T")
+"""The BSB NLP's rows (`op3_bsb`'s `boundary_rows`) the widest-margin NLP (`op3_margin`) leaves out:
+with the initial rates given, eq. 12's CoM Y velocity is a constant (OP3_PLAN_FREE_ROW), and the rest
+rows at T imply eq. 15's CoM velocity and acceleration. Kept, they were equality rows dependent on
+others, and the singular KKT matrix made MUMPS delay up to 85,000 pivots (fronts of 6,300 rows, 1e11
+operations and 100 s a factorisation, its memory re-allocated twice): measured at 1.2 kg, hip 0.12 m,
+sl = 0.5 fl, k = 0.9, a solve stopped after 6 iterations and 158 s with no feasible plan (IPOPT checks
+its CPU cap only between iterations), where without them it converges in 47 iterations and 3.2 s to a
+margin of 0.109."""
 MARGIN_BISECTIONS = 7
 """Bisection steps on the limit scale of a plan from the start (resolution 1/128 of [0, 1])."""
 FREE_SPLIT = (0.5, 0.5, 0.5)
@@ -98,6 +110,7 @@ def settings() -> dict:
                                                                  outcome.REST_WINDOW]},
         "reference": {"op3_bsb": OP3_BSB, "op3_plan_start": OP3_PLAN_START, "margin_bisections": MARGIN_BISECTIONS,
                       "free_split": FREE_SPLIT,
-                      "op3_margin": {"ipopt": MARGIN_IPOPT, "feasible": FEASIBLE}},
+                      "op3_plan_free_row": OP3_PLAN_FREE_ROW,
+                      "op3_margin": {"ipopt": MARGIN_IPOPT, "feasible": FEASIBLE, "implied_rows": MARGIN_IMPLIED_ROWS}},
         "validate": {"k_grid": K_GRID, "bisections": BISECTIONS, "k_ceiling": K_CEILING},
     }
