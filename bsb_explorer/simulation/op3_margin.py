@@ -5,12 +5,11 @@ feasible point hugs the limits as the boundary solution does: measured at 0.6 kg
 the plans for k = 0.8-0.95 put a sole's CoP within 0.3 mm of its toe and end with the CoM at 0.035-0.061
 m of a 0.0635 m half sole, so the first tracking error of the simulated robot tips a foot. This NLP
 is the BSB NLP (`problems.op3_bsb`, the same variables and bounds, its rows but
-`settings.MARGIN_IMPLIED_ROWS`) with one
-more variable, the margin s, maximised, and rows that keep the limits the BSB says bind (torque, the torque-speed
-hexagon, both soles' CoP, the final CoM range) a fraction s of its half range inside it, and that
-ends with the whole robot at rest (`_rest_rows`). The reduced
-mechanism's plans do the same by bisection on a limit scale (`reference.widest_margin_plan`); here
-the margin is one variable, so one solve finds it.
+`settings.MARGIN_IMPLIED_ROWS`) with one more variable, the margin s, maximised, and rows that keep
+the limits the BSB says bind (torque, the torque-speed hexagon, both soles' CoP, the final CoM range)
+a fraction s of its half range inside it, and that ends with the whole robot at rest (`_rest_rows`).
+The reduced mechanism's plans do the same by bisection on a limit scale
+(`reference.widest_margin_plan`); here the margin is one variable, so one solve finds it.
 """
 
 from __future__ import annotations
