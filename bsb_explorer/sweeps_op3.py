@@ -49,6 +49,29 @@ def solve_chain(chain: Sequence[Op3Condition], progress: Callable[[int, int], No
     return results
 
 
+NEAREST_SCALES = {"mass": MASS_GRID[1] - MASS_GRID[0], "hip_height": HIP_HEIGHTS[1] - HIP_HEIGHTS[0],
+                  "com_x": BASIN_COM_X[1] - BASIN_COM_X[0]}
+"""How far apart two conditions are, per field, for the start of a queued solve (`nearest_start`): the
+stored grid's steps, so a neighbour one step away in mass counts as one step away in CoM X."""
+
+
+def nearest_start(store, condition: Op3Condition) -> dict:
+    """What a queued solve reads from the store (`Family.inputs`): the nearest stored result with
+    multipliers of the same step length, direction, mass set and ranges, as `warm` (none: a cold start)."""
+    warm = store.nearest_with_duals(condition, NEAREST_SCALES)
+    return {} if warm is None else {"warm": warm}
+
+
+def solve_point(condition: Op3Condition, warm: dict | None = None) -> dict:
+    """One point as the job queue solves it: from `warm` (`nearest_start`), cold where that does not
+    solve, as a chain's step does. The result names the neighbour it started from (`warm_from`) and
+    carries its own multipliers (`duals`), so later solves near it can start from it in turn."""
+    result = solve_op3(condition, warm, keep_multipliers=True) if warm is not None else None
+    if result is not None and result["success"]:
+        return {**without_multipliers(result), "warm_from": warm["condition"]}
+    return without_multipliers(solve_op3(condition, keep_multipliers=True))
+
+
 def run(chains: Iterable[Sequence[Op3Condition]], on_result: Callable[[dict], None] | None = None,
         skip: Iterable[str] = (), workers: int = 2, progress: bool = True) -> list[dict]:
     """Solve every chain on the job queue's local executor (`workers` fresh processes, one chain each

@@ -47,6 +47,7 @@ from bsb_explorer.problems.bspline import UniformBSpline
 from bsb_explorer.problems.op3_settings import (
     COLLISION_EVERY,
     DEGREE,
+    DUAL_FLOOR,
     FINAL_SAMPLES,
     INTERVALS,
     IPOPT,
@@ -285,8 +286,9 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
 
     `warm` is an earlier result of the same step length and mass set: its decision vector
     (`result["warm_start"]["x"]`) starts the solver, with the new initial pose put in place, and
-    where it carries them (`keep_multipliers`), its multipliers too. Multipliers are thousands of
-    numbers that only a continuation in this process needs, so results keep them only when asked.
+    where it carries them (`keep_multipliers`, or a stored result's sparse `duals`), its multipliers
+    too. Multipliers are thousands of numbers that only a continuation needs, so results keep them
+    only when asked (and the store keeps them apart: `store.duals`).
     Contacts: foot p = 1 is the right foot at X = 0, p = 2 the left foot at X = sl; force is
     [Fx, Fy] in the paper frame, cop the CoP X relative to the sole centre, moment about it.
     `initial_rates` (opt-in, for the simulation's reference) fixes the free coordinates' rates at
@@ -305,6 +307,8 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
     x0 = _cold_start(prob, z0)
     solver, duals = prob.solver, {}
     start_from = (warm or {}).get("warm_start") or {}
+    if "duals" in start_from:
+        start_from = {**start_from, **dense_duals(start_from["duals"])}
     if len(start_from.get("x", ())) == x0.size:
         # the neighbour's motion with its first control point moved to the new pose (by the
         # bounds below); a neighbour far enough away to put a leg out of reach starts cold instead
@@ -313,7 +317,7 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
         g = np.array(prob.solver.get_function("nlp_g")(np.r_[guess, lifted], [condition.mass, 1.0]))
         if np.isfinite(g).all():
             x0 = guess
-            if "lam_g" in start_from:
+            if len(start_from.get("lam_g", ())) == prob.lbg.size and len(start_from.get("lam_x", ())) == lbx.size:
                 solver, duals = prob.warm_solver, {"lam_x0": start_from["lam_x"], "lam_g0": start_from["lam_g"]}
     sign = 1.0 if condition.direction == "forward" else -1.0
     start = time.perf_counter()
@@ -350,10 +354,35 @@ def solve_op3(condition: Op3Condition, warm: dict | None = None, keep_multiplier
 
 
 def without_multipliers(result: dict) -> dict:
-    """`result` as it is stored: its warm start without the multipliers of `keep_multipliers`."""
+    """`result` as it is stored: its warm start without the multipliers of `keep_multipliers`, which
+    go, sparse, under `duals` (the store keeps them apart from the result, for warm starts only)."""
     if "warm_start" not in result:
         return result
-    return {**result, "warm_start": {"x": result["warm_start"]["x"]}}
+    stored = {**result, "warm_start": {"x": result["warm_start"]["x"]}}
+    if result["success"] and "lam_g" in result["warm_start"]:
+        stored["duals"] = sparse_duals(result["warm_start"])
+    return stored
+
+
+def sparse_duals(warm_start: dict) -> dict:
+    """The multipliers of a `keep_multipliers` warm start without those below DUAL_FLOOR in magnitude:
+    for constraints g and variables x, the vector's size, the kept indices and their values."""
+    out: dict = {}
+    for name in ("g", "x"):
+        lam = np.asarray(warm_start[f"lam_{name}"], dtype=float).ravel()
+        keep = np.flatnonzero(np.abs(lam) >= DUAL_FLOOR)
+        out |= {f"size_{name}": int(lam.size), name: keep.tolist(), f"lam_{name}": lam[keep].tolist()}
+    return out
+
+
+def dense_duals(duals: dict) -> dict[str, np.ndarray]:
+    """The full multiplier vectors (`lam_g`, `lam_x`) of `sparse_duals`, zero where left out."""
+    out = {}
+    for name in ("g", "x"):
+        lam = np.zeros(int(duals[f"size_{name}"]))
+        lam[np.asarray(duals[name], dtype=int)] = duals[f"lam_{name}"]
+        out[f"lam_{name}"] = lam
+    return out
 
 
 def resample(result: dict, points: int | None = None) -> dict:

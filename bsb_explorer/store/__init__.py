@@ -15,10 +15,12 @@ Tables (schema version in `PRAGMA user_version`, upgraded by `schema.MIGRATIONS`
 - `meta`: build id of a shipped database and the write generation that keeps caches honest.
 - `simulations` (made on first write, outside the schema versions): MuJoCo validation rows
   (`simulations`, issue 14).
+- `duals` (made on first write, outside the schema versions): the solver multipliers of stored
+  results, which start the solves of conditions not stored (`duals`).
 
 One module per concern: `schema` (the file, migrations, SQL helpers), `results` (keys, writes,
-queries), `job_rows` (the queue's rows), `shipping` (meta, merge, finalize). `Store` joins them over
-one connection per thread. Nothing outside this package writes SQL.
+queries), `job_rows` (the queue's rows), `shipping` (meta, merge, finalize), `simulations` and
+`duals` (their tables). `Store` joins them over one connection per thread. Nothing outside this package writes SQL.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ import zstandard
 from .. import registry
 from ..blobs import digits as blob_digits
 from ..simulation.settings import settings as simulation_settings
+from .duals import Duals
 from .files import copy_database
 from .job_rows import ACTIVE_STATES, JOB_STATES, JobRows, QueueFull
 from .results import POINT_FIELDS, ModelUnavailable, Results, csv_chunks, rows_to_csv
@@ -50,7 +53,7 @@ WriteListener = Callable[[int, list[dict]], None]
 """Told of each write of results: (the generation before it, the rows and curve conditions written)."""
 
 
-class Store(Results, JobRows, Shipping, Simulations):
+class Store(Results, JobRows, Shipping, Simulations, Duals):
     """The results and jobs of one SQLite file; safe to share between threads (one connection each)."""
 
     def __init__(self, path: str | Path, readonly: bool = False,

@@ -18,8 +18,9 @@ from ..conditions import condition_hash, stable_hash
 from ..family import resolve
 from .schema import OUTCOME, OUTCOME_JSON, connect, dicts, dumps, q, where
 
-# The keys of a result dict that have columns of their own; the rest goes into the blob.
-_KNOWN = {"model", "condition", "settings_hash", *OUTCOME, *OUTCOME_JSON}
+# The keys of a result dict that have columns of their own, and its multipliers (the `duals` table); the
+# rest goes into the blob.
+_KNOWN = {"model", "condition", "settings_hash", "duals", *OUTCOME, *OUTCOME_JSON}
 # What a point of a curve carries; the trajectory stays in the blob until a single point is asked for.
 POINT_FIELDS = (*OUTCOME, *OUTCOME_JSON)
 def csv_chunks(batches: Iterable[list[dict]], model: str) -> Iterator[str]:
@@ -72,6 +73,7 @@ class Results:
     _write: Callable
     _written: Callable[[int, list[dict]], None]
     job_counts: Callable[[], dict[str, int]]
+    _put_duals: Callable
 
     # -- keys -------------------------------------------------------------------------------------
 
@@ -158,12 +160,14 @@ class Results:
     def put_results(self, results: Iterable[dict], curve: tuple[dict, dict] | None = None) -> int:
         """Store solved points (replacing any with the same key) and, for a finished sweep, its
         `curve` = (fixed condition with "model", summary), all in one transaction; returns the count."""
+        results = list(results)
         rows = [self._result_row(r) for r in results]
         touched = list(rows)  # what the response cache must forget: rows name model and condition
         with self._write() as db:
             before = int(db.execute("SELECT value FROM meta WHERE key = 'generation'").fetchone()[0])
             if rows:
                 db["results"].insert_all(rows, replace=True)
+                self._put_duals(db, [(row["key"], r["duals"]) for row, r in zip(rows, results) if r.get("duals")])
             if curve is not None:
                 fixed, summary = curve
                 model = fixed["model"]

@@ -13,6 +13,8 @@ import sqlite_utils
 import zstandard
 
 from .. import blobs
+from .duals import DUALS_COLUMNS
+from .duals import TABLE as DUALS
 from .schema import PAGE_SIZE, dumps, q
 
 
@@ -32,6 +34,7 @@ class Shipping:
     close: Callable
     path: Path
     clear_jobs: Callable[[], None]
+    _drop_orphan_duals: Callable
 
     def generation(self) -> int:
         """The write counter: every write of results moves it on, so a cache can tell it is stale."""
@@ -52,10 +55,12 @@ class Shipping:
         self.db.execute("ATTACH DATABASE ? AS src", [f"file:{source}?immutable=1"])
         try:
             with self._write() as db:
-                for table in ("dictionaries", "results", "curves"):  # the dictionaries their blobs name
+                for table in ("dictionaries", "results", "curves", DUALS):  # the dictionaries their blobs name
                     theirs = {r[1] for r in db.execute(f"PRAGMA src.table_info({table})").fetchall()}
                     if not theirs:  # a file from before that table
                         continue
+                    if table == DUALS:
+                        db[DUALS].create(DUALS_COLUMNS, pk="key", if_not_exists=True)
                     cols = q(*(c for c in db[table].columns_dict if c in theirs))
                     n = db.execute(f"INSERT OR IGNORE INTO {table} ({cols}) SELECT {cols} FROM src.{table}").rowcount
                     added += n if table == "results" else 0
@@ -92,6 +97,7 @@ class Shipping:
                 continue
             for table in ("results", "curves"):
                 self.db.execute(f"DELETE FROM {table} WHERE model = ? AND settings_hash != ?", [model, current])
+        self._drop_orphan_duals(self.db)
         # One precision per model however the file was built, and dictionaries fitted to what it holds.
         self._retrain_dictionaries()
         self.db.execute(f"PRAGMA page_size={PAGE_SIZE}")

@@ -1,0 +1,89 @@
+"""The `duals` table: the solver multipliers of stored results, for warm starts only.
+
+A continuation step started from a neighbour's primal and dual solution takes a fraction of a cold
+solve's iterations; from the primal solution alone it takes about as many (docs/BENCHMARKS.md). So a
+solve queued for a condition not stored starts from its nearest stored neighbour's multipliers as
+well as its motion. They are thousands of numbers that no answer of the API carries, so they live
+beside the results rather than in their blobs: one row per result key, made on first write (files
+written before it read unchanged), dropped with their result by `finalize`.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import numpy as np
+import orjson
+import sqlite_utils
+
+from .schema import q
+
+TABLE = "duals"
+DUALS_COLUMNS = {"key": str, "blob": bytes}
+
+
+def pack(duals: dict[str, Any]) -> bytes:
+    """A result's sparse multipliers (`{"size_g", "g", "lam_g", "size_x", "x", "lam_x"}`: sizes,
+    indices and values) as a compressed blob; the values at full precision."""
+    parts = {k: np.asarray(v).tolist() if not isinstance(v, int) else v for k, v in duals.items()}
+    return zlib.compress(orjson.dumps(parts), 9)
+
+
+def unpack(blob: bytes) -> dict[str, Any]:
+    """The sparse multipliers `pack` stored."""
+    return orjson.loads(zlib.decompress(blob))
+
+
+class Duals:
+    """The `duals` table (a part of `Store`, which provides `db`, `_current` and `result_by_key`)."""
+
+    db: sqlite_utils.Database
+    _current: Callable[[str, dict], tuple[str, list]]
+    result_by_key: Callable[[str], dict | None]
+
+    @staticmethod
+    def _put_duals(db: sqlite_utils.Database, rows: Iterable[tuple[str, dict]]) -> None:
+        """Store (result key, sparse multipliers) pairs, replacing, inside the caller's transaction."""
+        records = [{"key": key, "blob": pack(duals)} for key, duals in rows]
+        if records:
+            db[TABLE].insert_all(records, pk="key", replace=True, columns=DUALS_COLUMNS)
+
+    def nearest_with_duals(self, condition: Any, scales: dict[str, float]) -> dict | None:
+        """The stored successful result nearest `condition` that has multipliers, with them under
+        `warm_start` (as `problems.op3_bsb.solve_op3` reads a warm start), or None. Distance: the sum of
+        |difference| / scale over the fields of `scales`; every other field must match exactly (a
+        field that is null in `condition` must be null in the result)."""
+        if TABLE not in self.db.table_names():
+            return None
+        key = {k: v for k, v in condition.key().items() if k != "model"}
+        exact = {k: v for k, v in key.items() if k not in scales or v is None}
+        where_sql, params = self._current(condition.model, exact)
+        near = {k: float(key[k]) for k in scales if key.get(k) is not None}
+        distance = " + ".join(f'abs("{k}" - ?) / ?' for k in near) or "0"
+        sql = (f"SELECT r.key FROM results r JOIN {TABLE} d ON d.key = r.key WHERE {where_sql} AND success = 1 "
+               f"ORDER BY {distance}, {q(*near) if near else 'r.key'} LIMIT 1")
+        args = [a for k, v in near.items() for a in (v, scales[k])]
+        row = self.db.execute(sql, [*params, *args]).fetchone()
+        if row is None:
+            return None
+        result = self.result_by_key(row[0])
+        blob = self.db.execute(f"SELECT blob FROM {TABLE} WHERE key = ?", [row[0]]).fetchone()[0]
+        if result is None or "warm_start" not in result:
+            return None
+        return {"condition": result["condition"], "success": True,
+                "warm_start": {"x": result["warm_start"]["x"], "duals": unpack(blob)}}
+
+    def duals_count(self) -> int:
+        """How many results have multipliers stored."""
+        if TABLE not in self.db.table_names():
+            return 0
+        return self.db.execute(f"SELECT count(*) FROM {TABLE}").fetchone()[0]
+
+    @staticmethod
+    def _drop_orphan_duals(db: sqlite_utils.Database) -> None:
+        """Drop the multipliers whose result is gone (superseded settings, `finalize`)."""
+        if TABLE in db.table_names():
+            db.execute(f"DELETE FROM {TABLE} WHERE key NOT IN (SELECT key FROM results)")
+
