@@ -88,6 +88,7 @@ def cmd_solve(args: argparse.Namespace) -> None:
     from . import engine
 
     result = engine.solve(_point_condition(args))
+    result.pop("duals", None)  # thousands of multipliers, for warm starts only (`store.duals`)
 
     def text() -> str:
         v = result["velocity"]

@@ -43,3 +43,13 @@ def test_every_shipped_motion_stays_within_its_limits_between_samples(solved):
             over[tuple(condition[k] for k in ("hip_height", "step_length", "mass", "com_x", "direction"))] = worst
     assert set(over) <= set(KNOWN_OVER), over
     assert all(over[k] <= KNOWN_OVER[k] + 1e-4 for k in over), over
+
+
+def test_every_shipped_solution_has_its_multipliers_for_the_solves_queued_near_it(solved):
+    store = Store(paths.shipped_db(), readonly=True)
+    assert store.duals_count() == len(solved)
+    for condition in (Op3Condition(mass=0.65, hip_height=0.1405), Op3Condition(mass=0.6, hip_height=0.19, com_x=0.015),
+                      Op3Condition(mass=0.45, hip_height=0.127, step_length=0.0635, direction="forward")):
+        near = store.nearest_with_duals(condition, {"mass": 0.1, "hip_height": 0.0035, "com_x": 0.008})
+        assert near is not None and near["condition"]["step_length"] == condition.step_length, condition
+        assert (near["condition"]["com_x"] is None) == (condition.com_x is None), condition

@@ -62,8 +62,10 @@ class Duals:
         where_sql, params = self._current(condition.model, exact)
         near = {k: float(key[k]) for k in scales if key.get(k) is not None}
         distance = " + ".join(f'abs("{k}" - ?) / ?' for k in near) or "0"
-        sql = (f"SELECT r.key FROM results r JOIN {TABLE} d ON d.key = r.key WHERE {where_sql} AND success = 1 "
-               f"ORDER BY {distance}, {q(*near) if near else 'r.key'} LIMIT 1")
+        # a null field would make the distance null, and SQLite sorts nulls first
+        present = "".join(f' AND "{k}" IS NOT NULL' for k in near)
+        sql = (f"SELECT r.key FROM results r JOIN {TABLE} d ON d.key = r.key WHERE {where_sql}{present} "
+               f"AND success = 1 ORDER BY {distance}, {q(*near) if near else 'r.key'} LIMIT 1")
         args = [a for k, v in near.items() for a in (v, scales[k])]
         row = self.db.execute(sql, [*params, *args]).fetchone()
         if row is None:
