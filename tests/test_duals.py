@@ -12,6 +12,7 @@ from bsb_explorer.jobs import JobQueue
 from bsb_explorer.problems.op3_bsb import dense_duals, sparse_duals
 from bsb_explorer.problems.op3_settings import DUAL_FLOOR
 from bsb_explorer.store import Store, copy_database
+from bsb_explorer.store.duals import pack, unpack
 from bsb_explorer.sweeps_op3 import nearest_start, solve_chain
 
 BASIN = [Op3Condition(mass=0.6, hip_height=0.19, com_x=x) for x in (0.003, 0.011)]
@@ -27,15 +28,19 @@ def stored(tmp_path_factory):
     store.close()
 
 
-def test_sparse_multipliers_keep_every_one_at_or_above_the_floor():
+def test_stored_multipliers_keep_every_one_at_or_above_the_floor_to_float32():
     rng = np.random.default_rng(0)
     lam_g, lam_x = rng.normal(size=500) * 10.0 ** rng.uniform(-12, 1, 500), np.zeros(40)
     lam_x[[3, 7]] = [-2.0, DUAL_FLOOR]
-    back = dense_duals(sparse_duals({"lam_g": lam_g, "lam_x": lam_x}))
+    sparse = sparse_duals({"lam_g": lam_g, "lam_x": lam_x})
+    exact, stored = dense_duals(sparse), dense_duals(unpack(pack(sparse)))
     big = np.abs(lam_g) >= DUAL_FLOOR
     assert 0 < big.sum() < lam_g.size
-    assert np.array_equal(back["lam_g"][big], lam_g[big]) and not back["lam_g"][~big].any()
-    assert np.array_equal(back["lam_x"], lam_x)
+    assert np.array_equal(exact["lam_g"][big], lam_g[big]) and not exact["lam_g"][~big].any()
+    assert np.array_equal(exact["lam_x"], lam_x)
+    for name in ("lam_g", "lam_x"):
+        assert np.allclose(stored[name], exact[name], rtol=1e-7, atol=0)
+        assert np.array_equal(stored[name] != 0, exact[name] != 0)
 
 
 def test_the_store_keeps_a_chains_multipliers_apart_from_its_results(stored):

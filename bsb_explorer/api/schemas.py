@@ -328,7 +328,7 @@ class PointResult(Outcome, Stored):
     com_y: float | None = Field(description="OP3: the initial CoM height, m")
     solver: str | None = Field(description="reduced: the NLP method that solved it")
     settings: dict[str, Any] | None = Field(description="OP3: the solver settings it was solved with")
-    warm_start: dict[str, Any] | None = Field(description="OP3: the primal point it was warm-started from")
+    warm_start: dict[str, Any] | None = Field(description="OP3: the solution's spline control points")
     pose: dict[str, Any] | None = Field(description="joint names and the pose at onset")
     trajectory: dict[str, Any] | None = Field(description="the motion (docs/CONTRACTS.md)")
     nearest: Nearest | None = Field(description="nearest=true only: the stored condition and its distance (0: exact)")

@@ -15,7 +15,6 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
-import orjson
 import sqlite_utils
 
 from .schema import q
@@ -24,16 +23,41 @@ TABLE = "duals"
 DUALS_COLUMNS = {"key": str, "blob": bytes}
 
 
+FORMAT = 1
+"""Blob layout: a little-endian int32 header (format, size and count of g's multipliers, size and count
+of x's), then for g and for x the kept indices as int32 gaps and their values as float32, zlib-compressed.
+float32 holds a multiplier to 6e-8 of itself, far finer than what a warm start needs (`DUAL_FLOOR`
+leaves out everything below 1e-6); against full-precision JSON it stores the shipped suite's in
+1.7 MB rather than 4.7 MB."""
+
+
 def pack(duals: dict[str, Any]) -> bytes:
     """A result's sparse multipliers (`{"size_g", "g", "lam_g", "size_x", "x", "lam_x"}`: sizes,
-    indices and values) as a compressed blob; the values at full precision."""
-    parts = {k: np.asarray(v).tolist() if not isinstance(v, int) else v for k, v in duals.items()}
-    return zlib.compress(orjson.dumps(parts), 9)
+    indices and values, `problems.op3_bsb.sparse_duals`) as a compressed blob."""
+    header = [FORMAT]
+    body = []
+    for name in ("g", "x"):
+        index = np.asarray(duals[name], dtype=np.int64)
+        header += [int(duals[f"size_{name}"]), index.size]
+        body += [np.diff(index, prepend=0).astype("<i4").tobytes(),
+                 np.asarray(duals[f"lam_{name}"], dtype="<f4").tobytes()]
+    return zlib.compress(np.asarray(header, dtype="<i4").tobytes() + b"".join(body), 9)
 
 
 def unpack(blob: bytes) -> dict[str, Any]:
-    """The sparse multipliers `pack` stored."""
-    return orjson.loads(zlib.decompress(blob))
+    """The sparse multipliers `pack` stored (values as float64 arrays)."""
+    data = zlib.decompress(blob)
+    header = np.frombuffer(data[:20], dtype="<i4")
+    if header[0] != FORMAT:
+        raise ValueError(f"multipliers of format {header[0]}, this package reads {FORMAT}")
+    out: dict[str, Any] = {}
+    at = 20
+    for name, (size, count) in zip(("g", "x"), (header[1:3], header[3:5])):
+        gaps = np.frombuffer(data[at:at + 4 * count], dtype="<i4")
+        values = np.frombuffer(data[at + 4 * count:at + 8 * count], dtype="<f4")
+        at += 8 * count
+        out |= {f"size_{name}": int(size), name: np.cumsum(gaps).tolist(), f"lam_{name}": values.astype(float).tolist()}
+    return out
 
 
 class Duals:
