@@ -53,3 +53,11 @@ def test_every_shipped_solution_has_its_multipliers_for_the_solves_queued_near_i
         near = store.nearest_with_duals(condition, {"mass": 0.1, "hip_height": 0.0035, "com_x": 0.008})
         assert near is not None and near["condition"]["step_length"] == condition.step_length, condition
         assert (near["condition"]["com_x"] is None) == (condition.com_x is None), condition
+
+
+def test_the_nearest_point_of_a_basin_condition_is_a_basin_point():
+    """A Fig. 6 row has no CoM X: its null distance used to sort first, so `nearest=true` answered a
+    basin condition with a Fig. 6 point (0 kg, hip 0.12 m) at a null distance."""
+    store = Store(paths.shipped_db(), readonly=True)
+    key, distance = store.nearest(Op3Condition(mass=0.6, hip_height=0.19, com_x=0.015))
+    assert store.result_by_key(key)["condition"]["com_x"] == 0.011 and distance == pytest.approx(0.004)

@@ -236,9 +236,11 @@ class Results:
         text and null fields match exactly; None if there is none."""
         numeric, exact = self._split(condition)
         where, params = self._current(condition.model, exact)
-        # max(0, ...) rather than max(...): SQLite's max of a single argument is the aggregate.
+        # max(0, ...) rather than max(...): SQLite's max of a single argument is the aggregate. A row
+        # whose field is null (an OP3 Fig. 6 point's CoM X) has a null distance, which would sort first.
         distance = "max(0, " + ", ".join(f'abs("{k}" - ?)' for k in numeric) + ")"
-        sql = f"SELECT key, {distance} AS d FROM results WHERE {where} ORDER BY d, {q(*numeric)} LIMIT 1"
+        present = "".join(f' AND "{k}" IS NOT NULL' for k in numeric)
+        sql = f"SELECT key, {distance} AS d FROM results WHERE {where}{present} ORDER BY d, {q(*numeric)} LIMIT 1"
         row = self.db.execute(sql, [*numeric.values(), *params]).fetchone()
         return None if row is None else (row[0], row[1])
 
