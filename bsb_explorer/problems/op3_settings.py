@@ -57,10 +57,10 @@ a median of 60-68 iterations along a Fig. 6 chain against 93.5 from the primal s
 same optimum to 1e-8 m/s where both reach it (benchmarks/op3.py)."""
 DUAL_FLOOR = 1e-6
 """Multipliers smaller than this in magnitude are not stored with a result (`op3_bsb.sparse_duals`): of
-about 9,900, some 450-550 are kept. A warm start puts every bound multiplier at 1e-6 or more anyway
+about 9,850, some 400-550 are kept. A warm start puts every bound multiplier at 1e-6 or more anyway
 (`warm_start_mult_bound_push`); at three Fig. 9 points off the stored grid (0.6 kg, CoM X 0.0123,
 0.015, 0.018 m), started from the chain's solution at 0.011 m, 1e-6 took 16, 15 and 69 iterations
-against 15, 15 and 81 with every multiplier, the same velocities to 1e-9 m/s; 1e-4 moved one by
+against 15, 15 and 81 with every multiplier, the same velocities to 3e-9 m/s; 1e-4 moved one by
 1.8e-6 m/s. Not in the settings hash: the stored results do not depend on it, only the starts it gives."""
 
 HIP_HEIGHTS = tuple(float(h) for h in np.linspace(0.12, 0.19, 21))

@@ -20,7 +20,8 @@ Tables (schema version in `PRAGMA user_version`, upgraded by `schema.MIGRATIONS`
 
 One module per concern: `schema` (the file, migrations, SQL helpers), `results` (keys, writes,
 queries), `job_rows` (the queue's rows), `shipping` (meta, merge, finalize), `simulations` and
-`duals` (their tables). `Store` joins them over one connection per thread. Nothing outside this package writes SQL.
+`duals` (their tables). `Store` joins them over one connection per thread. Nothing outside this
+package writes SQL.
 """
 
 from __future__ import annotations

@@ -17,8 +17,6 @@ from typing import Any
 import numpy as np
 import sqlite_utils
 
-from .schema import q
-
 TABLE = "duals"
 DUALS_COLUMNS = {"key": str, "blob": bytes}
 
@@ -61,10 +59,10 @@ def unpack(blob: bytes) -> dict[str, Any]:
 
 
 class Duals:
-    """The `duals` table (a part of `Store`, which provides `db`, `_current` and `result_by_key`)."""
+    """The `duals` table (a part of `Store`, which provides `db`, `nearest` and `result_by_key`)."""
 
     db: sqlite_utils.Database
-    _current: Callable[[str, dict], tuple[str, list]]
+    nearest: Callable[..., tuple[str, float] | None]
     result_by_key: Callable[[str], dict | None]
 
     @staticmethod
@@ -75,29 +73,16 @@ class Duals:
             db[TABLE].insert_all(records, pk="key", replace=True, columns=DUALS_COLUMNS)
 
     def nearest_with_duals(self, condition: Any, scales: dict[str, float]) -> dict | None:
-        """The stored successful result nearest `condition` that has multipliers, with them under
-        `warm_start` (as `problems.op3_bsb.solve_op3` reads a warm start), or None. Distance: the sum of
-        |difference| / scale over the fields of `scales`; every other field must match exactly (a
-        field that is null in `condition` must be null in the result)."""
+        """The stored successful result nearest `condition` that has multipliers (`Results.nearest`
+        with `scales`: fields not in it match exactly, a null one in `condition` only a null one), with
+        them under `warm_start` (as `problems.op3_bsb.solve_op3` reads a warm start), or None."""
         if TABLE not in self.db.table_names():
             return None
-        key = {k: v for k, v in condition.key().items() if k != "model"}
-        exact = {k: v for k, v in key.items() if k not in scales or v is None}
-        where_sql, params = self._current(condition.model, exact)
-        near = {k: float(key[k]) for k in scales if key.get(k) is not None}
-        distance = " + ".join(f'abs("{k}" - ?) / ?' for k in near) or "0"
-        # a null field would make the distance null, and SQLite sorts nulls first
-        present = "".join(f' AND "{k}" IS NOT NULL' for k in near)
-        sql = (f"SELECT r.key FROM results r JOIN {TABLE} d ON d.key = r.key WHERE {where_sql}{present} "
-               f"AND success = 1 ORDER BY {distance}, {q(*near) if near else 'r.key'} LIMIT 1")
-        args = [a for k, v in near.items() for a in (v, scales[k])]
-        row = self.db.execute(sql, [*params, *args]).fetchone()
-        if row is None:
-            return None
-        result = self.result_by_key(row[0])
-        blob = self.db.execute(f"SELECT blob FROM {TABLE} WHERE key = ?", [row[0]]).fetchone()[0]
+        found = self.nearest(condition, scales, among=TABLE)
+        result = None if found is None else self.result_by_key(found[0])
         if result is None or "warm_start" not in result:
             return None
+        blob = self.db.execute(f"SELECT blob FROM {TABLE} WHERE key = ?", [found[0]]).fetchone()[0]
         return {"condition": result["condition"], "success": True,
                 "warm_start": {"x": result["warm_start"]["x"], "duals": unpack(blob)}}
 

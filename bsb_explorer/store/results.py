@@ -230,18 +230,31 @@ class Results:
         numeric = {k: v for k, v in key.items() if isinstance(v, int | float) and not isinstance(v, bool)}
         return numeric, {k: v for k, v in key.items() if k not in numeric}
 
-    def nearest(self, condition: Any) -> tuple[str, float] | None:
+    def nearest(self, condition: Any, scales: dict[str, float] | None = None,
+                among: str | None = None) -> tuple[str, float] | None:
         """The storage key of the stored point (current settings) nearest `condition`, and its
-        distance: the largest absolute difference over the numeric fields, among the points whose
-        text and null fields match exactly; None if there is none."""
+        distance, among the points whose text and null fields match exactly; None if there is none.
+        Distance: the largest absolute difference over the numeric fields, or, given `scales`, the sum
+        of |difference| / scale over the fields it names (the other numeric fields then match exactly).
+        `among` (a table keyed like results) keeps to the solved points that have a row there."""
         numeric, exact = self._split(condition)
+        if scales is not None:
+            exact |= {k: v for k, v in numeric.items() if k not in scales}
+            numeric = {k: v for k, v in numeric.items() if k in scales}
         where, params = self._current(condition.model, exact)
-        # max(0, ...) rather than max(...): SQLite's max of a single argument is the aggregate. A row
-        # whose field is null (an OP3 Fig. 6 point's CoM X) has a null distance, which would sort first.
-        distance = "max(0, " + ", ".join(f'abs("{k}" - ?)' for k in numeric) + ")"
+        if scales is None:
+            # max(0, ...) rather than max(...): SQLite's max of a single argument is the aggregate.
+            distance, args = "max(0, " + ", ".join(f'abs("{k}" - ?)' for k in numeric) + ")", list(numeric.values())
+        else:
+            distance = " + ".join(f'abs("{k}" - ?) / ?' for k in numeric) or "0"
+            args = [a for k, v in numeric.items() for a in (v, scales[k])]
+        # A row whose field is null (an OP3 Fig. 6 point's CoM X) has a null distance, which would sort first.
         present = "".join(f' AND "{k}" IS NOT NULL' for k in numeric)
-        sql = f"SELECT key, {distance} AS d FROM results WHERE {where}{present} ORDER BY d, {q(*numeric)} LIMIT 1"
-        row = self.db.execute(sql, [*numeric.values(), *params]).fetchone()
+        if among is not None:
+            present += f" AND success = 1 AND key IN (SELECT key FROM {among})"
+        order = q(*numeric) if numeric else "key"
+        sql = f"SELECT key, {distance} AS d FROM results WHERE {where}{present} ORDER BY d, {order} LIMIT 1"
+        row = self.db.execute(sql, [*args, *params]).fetchone()
         return None if row is None else (row[0], row[1])
 
     def stored_grid(self, condition: Any) -> dict[str, list[float]]:
